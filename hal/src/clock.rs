@@ -1,0 +1,18 @@
+//! Monotonic clock.
+
+use crate::ErrorType;
+
+/// A monotonic time source with microsecond resolution.
+///
+/// Monotonic means the value never decreases; a controller must still check, because a
+/// faulty clock is one of the faults it has to survive.
+pub trait Clock: ErrorType {
+    /// [µs] time since an arbitrary fixed epoch (boot).
+    fn now_us(&mut self) -> Result<u64, Self::Error>;
+}
+
+impl<T: Clock + ?Sized> Clock for &mut T {
+    fn now_us(&mut self) -> Result<u64, Self::Error> {
+        T::now_us(self)
+    }
+}

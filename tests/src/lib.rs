@@ -1,0 +1,1 @@
+//! SIL test support (see `tests/tests/`).
