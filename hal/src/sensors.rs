@@ -4,7 +4,9 @@
 //! new sample returns its last one with the old timestamp: staleness is judged by the
 //! reader from the timestamp, never hidden by the driver.
 
-use crate::{ErrorType, RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample};
+use crate::{
+    ErrorType, RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample,
+};
 
 /// Load cell on the tether at the tug exit.
 pub trait TensionSensor: ErrorType {

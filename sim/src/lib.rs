@@ -1,1 +1,18 @@
-//! tst-sim
+//! Truth simulator of the tethered space-tug (SPEC §3, §5, §6).
+//!
+//! - [`model`]: the precise 3-D model (two rigid bodies, Kelvin–Voigt tether, orbit);
+//! - [`integrate`]: RK4 and Dormand–Prince 5(4) with event location;
+//! - [`scenario`]: TOML scenarios, validated field by field;
+//! - [`devices`]: simulated devices implementing the `tst-hal` traits;
+//! - [`sim`]: the closed loop (devices, policy, integration) and its results;
+//! - [`telemetry`], [`plots`]: the SPEC §6 outputs.
+#![deny(missing_docs)]
+
+pub mod devices;
+pub mod integrate;
+pub mod invariants;
+pub mod model;
+pub mod plots;
+pub mod scenario;
+pub mod sim;
+pub mod telemetry;

@@ -1,1 +1,156 @@
-fn main() {}
+//! `tst-sim`: run scenarios of the tethered space-tug and write telemetry and plots.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use tst_sim::scenario::{IntegratorKind, Scenario};
+use tst_sim::sim::{Policy, RunOptions, Simulation};
+use tst_sim::{plots, telemetry};
+
+/// Truth simulator of the tethered space-tug.
+#[derive(Debug, Parser)]
+#[command(name = "tst-sim", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run one scenario and write telemetry.csv, summary.json and plots.
+    Run(RunArgs),
+    /// Load and validate a scenario file without running it.
+    Check {
+        /// scenario file (TOML)
+        scenario: PathBuf,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// scenario file (TOML)
+    scenario: PathBuf,
+    /// output folder [default: out/<scenario name>/]
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// seed of every random stream (sensor noise, dropouts)
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// who commands the winch and the offset
+    #[arg(long, value_enum, default_value_t = Policy::Hold)]
+    policy: Policy,
+    /// override the scenario's integrator
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
+    /// skip the PNG plots
+    #[arg(long)]
+    no_plots: bool,
+    /// no progress bar
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum IntegratorArg {
+    /// fixed-step RK4
+    Rk4,
+    /// adaptive Dormand–Prince 5(4)
+    Adaptive,
+}
+
+fn run(args: RunArgs) -> Result<(), String> {
+    let mut scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
+    if let Some(i) = args.integrator {
+        scenario.file.integrator.kind = match i {
+            IntegratorArg::Rk4 => IntegratorKind::Rk4,
+            IntegratorArg::Adaptive => IntegratorKind::Adaptive,
+        };
+    }
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(scenario.name()));
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let sim = Simulation::new(
+        &scenario,
+        RunOptions {
+            seed: args.seed,
+            policy: args.policy,
+        },
+    );
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(sim.n_ticks() + 1);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} ticks ({eta})",
+            )
+            .map_err(|e| e.to_string())?,
+        );
+        b
+    };
+    let result = sim
+        .run(|k, _| {
+            if k % 50 == 0 {
+                bar.set_position(k);
+            }
+        })
+        .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    let csv_path = out.join("telemetry.csv");
+    telemetry::write_csv(&csv_path, &result.rows)
+        .map_err(|e| format!("cannot write {}: {e}", csv_path.display()))?;
+    let json_path = out.join("summary.json");
+    let json = serde_json::to_string_pretty(&result.summary).map_err(|e| e.to_string())?;
+    std::fs::write(&json_path, json + "\n")
+        .map_err(|e| format!("cannot write {}: {e}", json_path.display()))?;
+    if !args.no_plots {
+        let title = format!("{} ({})", scenario.name(), args.policy.as_str());
+        plots::write_run_plots(&out, &title, &result.rows)
+            .map_err(|e| format!("plotting failed: {e}"))?;
+    }
+    let s = &result.summary;
+    println!(
+        "{}: policy {}, {} s simulated in {:.2} s wall (×{:.0} real time)",
+        s.scenario,
+        args.policy.as_str(),
+        s.duration_s,
+        s.wall_time_s,
+        s.real_time_factor
+    );
+    println!(
+        "  stabilized: {} (from {}); final ω⊥ {:.3} deg/s, ω∥ {:.3} deg/s, anchor angle {:.2}°",
+        s.stabilized,
+        s.stabilization_time_s
+            .map_or("never".into(), |t| format!("{t:.1} s")),
+        s.final_w_perp_deg_s,
+        s.final_w_par_deg_s,
+        s.final_anchor_angle_deg
+    );
+    println!(
+        "  peak anchor angle {:.1}°, tension after 10 s in [{:.2}, {:.2}] N, slack {:.1} s, min separation {:.2} m",
+        s.peak_anchor_angle_deg, s.min_tension_after_10s_n, s.max_tension_after_10s_n, s.slack_s, s.min_separation_m
+    );
+    println!("  wrote {}", out.display());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(a) => run(a),
+        Command::Check { scenario } => Scenario::load(&scenario)
+            .map(|s| println!("{}: ok", s.name()))
+            .map_err(|e| e.to_string()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,400 @@
+//! Multiplicative EKF for the debris attitude `q_NB2` and inertial body rate `ω_B2`.
+//!
+//! Error state `x = [δθ, δω]` with `q = q̂ ⊗ exp(δθ)` (body-frame attitude error).
+//! Between ticks the nominal state follows Euler's equations with the nominal inertia and
+//! the tether torque `T p2 × e_B2` computed from measured tension, tether direction and
+//! offset readback (RK4 sub-steps); a new pose sample updates it through its attitude
+//! residual after a chi-square gate. Equations and tuning: `docs/controller.md` §1.
+
+use crate::config::Config;
+use crate::math::{exp_map, rotation_vector, saturate, skew};
+use nalgebra::{Matrix3, Quaternion, SMatrix, UnitQuaternion, Vector3};
+
+type Mat6 = SMatrix<f32, 6, 6>;
+type Mat3x6 = SMatrix<f32, 3, 6>;
+type Mat6x3 = SMatrix<f32, 6, 3>;
+type Vec6 = SMatrix<f32, 6, 1>;
+
+/// What the propagation knows about the tether torque this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueModel {
+    /// [N] measured tension (0 when unknown)
+    pub tension_n: f32,
+    /// [-] unit vector from the debris anchor toward the tug, in `N` (None when unknown)
+    pub e_n: Option<Vector3<f32>>,
+    /// [m] anchor position from `C2` in `B2` (`a2 + M2 δ`)
+    pub p2_b2_m: Vector3<f32>,
+    /// [N·m] extra torque uncertainty (1σ) when tension or direction are unknown
+    pub extra_sigma_n_m: f32,
+}
+
+/// What a pose sample did to the estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PoseOutcome {
+    /// The first sample of an initialisation pair was stored.
+    Initialising,
+    /// The estimator was (re)initialised from two samples.
+    Initialised,
+    /// The sample passed the gate and updated the state.
+    Accepted,
+    /// The sample failed the gate.
+    Rejected,
+}
+
+/// Multiplicative EKF for the debris attitude and rate.
+#[derive(Debug, Clone)]
+pub struct Estimator {
+    inertia_b2: Matrix3<f32>,
+    inertia_inv_b2: Matrix3<f32>,
+    meas_var_rad2: f32,
+    torque_psd: f32,
+    inertia_uncertainty: f32,
+    attitude_psd: f32,
+    gate_chi2: f32,
+    reinit_after: u32,
+    substeps: u32,
+    max_rate_rad_s: f32,
+    conv_rate_sigma: f32,
+    conv_att_sigma: f32,
+    initialised: bool,
+    pending: Option<(UnitQuaternion<f32>, u64)>,
+    q_nb2: UnitQuaternion<f32>,
+    omega_b2_rad_s: Vector3<f32>,
+    p: Mat6,
+    consecutive_rejections: u32,
+    accepted: u32,
+    rejected: u32,
+    reinits: u32,
+    accepted_since_init: u32,
+    since_accept_s: f32,
+}
+
+impl Estimator {
+    /// New, uninitialised estimator for the configured debris and sensors.
+    pub fn new(config: &Config) -> Estimator {
+        let j = Matrix3::from_fn(|r, c| {
+            config
+                .debris_inertia_b2_kg_m2
+                .get(r)
+                .and_then(|row| row.get(c))
+                .copied()
+                .unwrap_or(0.0)
+        });
+        let j_inv = j.try_inverse().unwrap_or_else(Matrix3::zeros);
+        Estimator {
+            inertia_b2: j,
+            inertia_inv_b2: j_inv,
+            meas_var_rad2: config.pose_attitude_sigma_rad * config.pose_attitude_sigma_rad
+                + config.tug_attitude_sigma_rad * config.tug_attitude_sigma_rad,
+            torque_psd: config.est_torque_noise_n_m * config.est_torque_noise_n_m,
+            inertia_uncertainty: config.est_inertia_uncertainty,
+            attitude_psd: config.est_attitude_noise_rad * config.est_attitude_noise_rad,
+            gate_chi2: config.est_gate_chi2,
+            reinit_after: config.est_reinit_after_rejections,
+            substeps: config.est_substeps.clamp(1, 20),
+            max_rate_rad_s: config.est_max_rate_rad_s,
+            conv_rate_sigma: config.est_converged_rate_sigma_rad_s,
+            conv_att_sigma: config.est_converged_attitude_sigma_rad,
+            initialised: false,
+            pending: None,
+            q_nb2: UnitQuaternion::identity(),
+            omega_b2_rad_s: Vector3::zeros(),
+            p: Mat6::identity(),
+            consecutive_rejections: 0,
+            accepted: 0,
+            rejected: 0,
+            reinits: 0,
+            accepted_since_init: 0,
+            since_accept_s: 0.0,
+        }
+    }
+
+    /// Forget the state (counters included); the next two pose samples initialise it.
+    pub fn reset(&mut self) {
+        self.initialised = false;
+        self.pending = None;
+        self.q_nb2 = UnitQuaternion::identity();
+        self.omega_b2_rad_s = Vector3::zeros();
+        self.p = Mat6::identity();
+        self.consecutive_rejections = 0;
+        self.accepted = 0;
+        self.rejected = 0;
+        self.reinits = 0;
+        self.accepted_since_init = 0;
+        self.since_accept_s = 0.0;
+    }
+
+    fn lose_state(&mut self) {
+        // Numerical failure: start over from the measurements, keep the counters.
+        self.initialised = false;
+        self.pending = None;
+        self.q_nb2 = UnitQuaternion::identity();
+        self.omega_b2_rad_s = Vector3::zeros();
+        self.p = Mat6::identity();
+        self.accepted_since_init = 0;
+    }
+
+    /// [-] true once two pose samples have given a state.
+    pub fn is_initialised(&self) -> bool {
+        self.initialised
+    }
+
+    /// [-] true when initialised, enough samples accepted and the covariance is small.
+    pub fn is_converged(&self) -> bool {
+        self.initialised
+            && self.accepted_since_init >= 10
+            && self.rate_sigma_rad_s() <= self.conv_rate_sigma
+            && self.attitude_sigma_rad() <= self.conv_att_sigma
+    }
+
+    /// [-] estimated `q_NB2`.
+    pub fn q_nb2(&self) -> UnitQuaternion<f32> {
+        self.q_nb2
+    }
+
+    /// [rad/s] estimated inertial body rate in `B2`.
+    pub fn omega_b2_rad_s(&self) -> Vector3<f32> {
+        self.omega_b2_rad_s
+    }
+
+    /// [rad², rad²/s², rad²/s] error-state covariance `[δθ, δω]`.
+    pub fn covariance(&self) -> Mat6 {
+        self.p
+    }
+
+    /// [rad] largest 1σ attitude uncertainty.
+    pub fn attitude_sigma_rad(&self) -> f32 {
+        let d = self.p.diagonal();
+        libm::sqrtf(d.x.max(d.y).max(d.z).max(0.0))
+    }
+
+    /// [rad/s] largest 1σ rate uncertainty.
+    pub fn rate_sigma_rad_s(&self) -> f32 {
+        let d = self.p.diagonal();
+        libm::sqrtf(d.w.max(d.a).max(d.b).max(0.0))
+    }
+
+    /// [-] pose samples accepted.
+    pub fn accepted_count(&self) -> u32 {
+        self.accepted
+    }
+
+    /// [-] pose samples rejected by the gate.
+    pub fn rejected_count(&self) -> u32 {
+        self.rejected
+    }
+
+    /// [-] re-initialisations after consecutive rejections.
+    pub fn reinit_count(&self) -> u32 {
+        self.reinits
+    }
+
+    /// [s] time since the last accepted (or initialising) pose sample.
+    pub fn time_since_accept_s(&self) -> f32 {
+        self.since_accept_s
+    }
+
+    fn torque_b2(&self, q: &UnitQuaternion<f32>, tm: &TorqueModel) -> Vector3<f32> {
+        match tm.e_n {
+            Some(e_n) if tm.tension_n > 0.0 => {
+                let e_b2 = q.inverse_transform_vector(&e_n);
+                tm.p2_b2_m.cross(&e_b2) * tm.tension_n
+            }
+            _ => Vector3::zeros(),
+        }
+    }
+
+    fn omega_dot(&self, omega: &Vector3<f32>, torque: &Vector3<f32>) -> Vector3<f32> {
+        self.inertia_inv_b2 * (torque - omega.cross(&(self.inertia_b2 * omega)))
+    }
+
+    /// Propagate state and covariance over `dt_s` (no-op when not initialised).
+    pub fn propagate(&mut self, dt_s: f32, tm: &TorqueModel) {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return;
+        }
+        let dt = dt_s.min(10.0);
+        self.since_accept_s = (self.since_accept_s + dt).min(1.0e7);
+        if !self.initialised {
+            return;
+        }
+        let tm = TorqueModel {
+            tension_n: if tm.tension_n.is_finite() { tm.tension_n.clamp(0.0, 1.0e4) } else { 0.0 },
+            ..*tm
+        };
+        // Nominal state: RK4 on (q, ω), torque re-evaluated with the propagating attitude so
+        // the pendulum restoring torque is integrated, not frozen.
+        let n = self.substeps.max(1);
+        let h = dt / n as f32;
+        let mut q = *self.q_nb2.quaternion();
+        let mut w = self.omega_b2_rad_s;
+        for _ in 0..n {
+            let f = |q: &Quaternion<f32>, w: &Vector3<f32>| {
+                let qu = UnitQuaternion::from_quaternion(*q);
+                let tau = self.torque_b2(&qu, &tm);
+                let qd = q * Quaternion::from_imag(*w) * 0.5;
+                (qd, self.omega_dot(w, &tau))
+            };
+            let (k1q, k1w) = f(&q, &w);
+            let (k2q, k2w) = f(&(q + k1q * (0.5 * h)), &(w + k1w * (0.5 * h)));
+            let (k3q, k3w) = f(&(q + k2q * (0.5 * h)), &(w + k2w * (0.5 * h)));
+            let (k4q, k4w) = f(&(q + k3q * h), &(w + k3w * h));
+            q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
+            w += (k1w + k2w * 2.0 + k3w * 2.0 + k4w) * (h / 6.0);
+        }
+        let q_new = UnitQuaternion::from_quaternion(q);
+        let w_new = saturate(w, 2.0 * self.max_rate_rad_s);
+
+        // Covariance with the Jacobian at the start of the step.
+        let w0 = self.omega_b2_rad_s;
+        let jw = self.inertia_b2 * w0;
+        let mut f = Mat6::zeros();
+        f.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&w0)));
+        f.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+        let tau0 = self.torque_b2(&self.q_nb2, &tm);
+        if let Some(e_n) = tm.e_n {
+            let e_b2 = self.q_nb2.inverse_transform_vector(&e_n);
+            let f_wt = self.inertia_inv_b2 * skew(&tm.p2_b2_m) * skew(&e_b2) * tm.tension_n;
+            f.fixed_view_mut::<3, 3>(3, 0).copy_from(&f_wt);
+        }
+        let f_ww = self.inertia_inv_b2 * (skew(&jw) - skew(&w0) * self.inertia_b2);
+        f.fixed_view_mut::<3, 3>(3, 3).copy_from(&f_ww);
+        let fdt = f * dt;
+        let phi = Mat6::identity() + fdt + fdt * fdt * 0.5;
+
+        let model_torque = w0.cross(&jw).norm() + tau0.norm();
+        let eps = self.inertia_uncertainty * model_torque;
+        let extra = if tm.extra_sigma_n_m.is_finite() { tm.extra_sigma_n_m.clamp(0.0, 1.0e3) } else { 1.0e3 };
+        let torque_var = self.torque_psd + eps * eps + extra * extra;
+        let mut q_mat = Mat6::zeros();
+        q_mat
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * (self.attitude_psd * dt)));
+        q_mat
+            .fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(self.inertia_inv_b2 * self.inertia_inv_b2.transpose() * (torque_var * dt)));
+        let p = phi * self.p * phi.transpose() + q_mat;
+        self.q_nb2 = q_new;
+        self.omega_b2_rad_s = w_new;
+        self.p = bound_covariance(&((p + p.transpose()) * 0.5));
+        self.check_finite();
+    }
+
+    /// Process a new pose sample: `q_nb2_meas` taken `lag_s` before the current state time.
+    ///
+    /// `t_pose_us` is the sample time (used for the initialisation finite difference).
+    pub fn update_pose(&mut self, q_nb2_meas: UnitQuaternion<f32>, t_pose_us: u64, lag_s: f32) -> PoseOutcome {
+        let lag = if lag_s.is_finite() { lag_s.clamp(0.0, 1.0) } else { 0.0 };
+        if !self.initialised {
+            return self.try_initialise(q_nb2_meas, t_pose_us, lag);
+        }
+        let q_pred = self.q_nb2 * exp_map(-self.omega_b2_rad_s * lag);
+        let r = rotation_vector(&(q_pred.inverse() * q_nb2_meas));
+        let mut h = Mat3x6::zeros();
+        h.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(Matrix3::identity() * -lag));
+        let r_mat = Matrix3::identity() * self.meas_var_rad2;
+        let s = h * self.p * h.transpose() + r_mat;
+        let Some(s_inv) = s.try_inverse() else {
+            self.lose_state();
+            return self.try_initialise(q_nb2_meas, t_pose_us, lag);
+        };
+        let nis = (r.transpose() * s_inv * r).x;
+        if !(nis.is_finite() && nis <= self.gate_chi2) {
+            self.rejected = self.rejected.saturating_add(1);
+            self.consecutive_rejections = self.consecutive_rejections.saturating_add(1);
+            if self.pending.is_some() {
+                // A persistent disagreement: restart from two fresh samples so that a
+                // true jump (or a diverged state) is not locked out by the gate.
+                let before = self.reinits;
+                let out = self.try_initialise(q_nb2_meas, t_pose_us, lag);
+                if out == PoseOutcome::Initialised {
+                    self.reinits = before.saturating_add(1);
+                    return out;
+                }
+            } else if self.consecutive_rejections >= self.reinit_after {
+                self.pending = Some((q_nb2_meas, t_pose_us));
+            }
+            return PoseOutcome::Rejected;
+        }
+        let k: Mat6x3 = self.p * h.transpose() * s_inv;
+        let dx: Vec6 = k * r;
+        let dtheta = Vector3::new(dx.x, dx.y, dx.z);
+        let domega = Vector3::new(dx.w, dx.a, dx.b);
+        self.q_nb2 *= exp_map(dtheta);
+        self.omega_b2_rad_s = saturate(self.omega_b2_rad_s + domega, 2.0 * self.max_rate_rad_s);
+        let ikh = Mat6::identity() - k * h;
+        let p = ikh * self.p * ikh.transpose() + k * r_mat * k.transpose();
+        self.p = bound_covariance(&((p + p.transpose()) * 0.5));
+        self.accepted = self.accepted.saturating_add(1);
+        self.accepted_since_init = self.accepted_since_init.saturating_add(1);
+        self.consecutive_rejections = 0;
+        self.pending = None;
+        self.since_accept_s = 0.0;
+        self.check_finite();
+        PoseOutcome::Accepted
+    }
+
+    fn try_initialise(&mut self, q_meas: UnitQuaternion<f32>, t_us: u64, lag: f32) -> PoseOutcome {
+        let Some((q1, t1)) = self.pending else {
+            self.pending = Some((q_meas, t_us));
+            return PoseOutcome::Initialising;
+        };
+        let dt = if t_us > t1 { (t_us - t1) as f32 * 1.0e-6 } else { 0.0 };
+        if !(0.02..=2.0).contains(&dt) {
+            self.pending = Some((q_meas, t_us));
+            return PoseOutcome::Initialising;
+        }
+        let omega = rotation_vector(&(q1.inverse() * q_meas)) / dt;
+        if !(omega.norm() <= self.max_rate_rad_s) {
+            // Implausible pair (an outlier in it): keep the newer sample as the first.
+            self.pending = Some((q_meas, t_us));
+            return PoseOutcome::Initialising;
+        }
+        let var = self.meas_var_rad2;
+        // ω = (θ2 − θ1)/dt: var(ω) = 2σ²/dt², cov(θ2, ω) = σ²/dt; then move to `now`.
+        let mut p = Mat6::zeros();
+        p.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * var));
+        p.fixed_view_mut::<3, 3>(0, 3).copy_from(&(Matrix3::identity() * (var / dt)));
+        p.fixed_view_mut::<3, 3>(3, 0).copy_from(&(Matrix3::identity() * (var / dt)));
+        p.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * (2.0 * var / (dt * dt))));
+        let mut phi = Mat6::identity();
+        phi.fixed_view_mut::<3, 3>(0, 3).copy_from(&(Matrix3::identity() * lag));
+        self.p = bound_covariance(&(phi * p * phi.transpose()));
+        self.q_nb2 = q_meas * exp_map(omega * lag);
+        self.omega_b2_rad_s = omega;
+        self.initialised = true;
+        self.pending = None;
+        self.consecutive_rejections = 0;
+        self.accepted_since_init = 0;
+        self.since_accept_s = 0.0;
+        self.check_finite();
+        PoseOutcome::Initialised
+    }
+
+    fn check_finite(&mut self) {
+        let q = self.q_nb2.quaternion();
+        let ok = q.coords.iter().all(|x| x.is_finite())
+            && self.omega_b2_rad_s.iter().all(|x| x.is_finite())
+            && self.p.iter().all(|x| x.is_finite());
+        if !ok {
+            self.lose_state();
+        }
+    }
+}
+
+/// Keep the covariance finite and its diagonal inside physical bounds.
+fn bound_covariance(p: &Mat6) -> Mat6 {
+    let mut out = *p;
+    for i in 0..6 {
+        let max = if i < 3 { 10.0 } else { 4.0 };
+        if let Some(d) = out.get_mut((i, i)) {
+            if !d.is_finite() || *d < 1.0e-12 {
+                *d = 1.0e-12;
+            } else if *d > max {
+                *d = max;
+            }
+        }
+    }
+    out
+}

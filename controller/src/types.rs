@@ -1,0 +1,207 @@
+//! Plain data exchanged with the controller core: [`Inputs`] in, [`Outputs`] out.
+
+use crate::precheck::PrecheckReport;
+use serde::Serialize;
+use tst_hal::{OffsetReading, RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample, WinchReading};
+
+/// Which device reads failed this tick.
+///
+/// Where a flag is true the matching sample in [`Inputs`] holds the previous sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct ReadErrors {
+    /// [-] the clock read failed
+    pub clock: bool,
+    /// [-] the tug attitude read failed
+    pub tug: bool,
+    /// [-] the relative-pose read failed
+    pub pose: bool,
+    /// [-] the tension read failed
+    pub tension: bool,
+    /// [-] the tether direction read failed
+    pub direction: bool,
+    /// [-] the winch read failed
+    pub winch: bool,
+    /// [-] the offset stage read failed
+    pub offset: bool,
+}
+
+/// Everything the controller reads in one tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Inputs {
+    /// [µs] controller clock at this tick
+    pub t_us: u64,
+    /// [-] tug attitude, rate and orbital-frame rate from the tug ADCS
+    pub tug: TugAttitudeSample,
+    /// [-] debris pose relative to the tug
+    pub pose: RelativePoseSample,
+    /// [-] tether tension
+    pub tension: TensionSample,
+    /// [-] tether direction at the tug exit
+    pub direction: TetherDirectionSample,
+    /// [-] winch length, rate and faults
+    pub winch: WinchReading,
+    /// [-] offset stage position and faults
+    pub offset: OffsetReading,
+    /// [-] true where the device read returned `Err` this tick
+    pub read_errors: ReadErrors,
+}
+
+/// Controller mode.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub enum Mode {
+    /// Waiting for valid sensors and an initialised estimator; commands held at zero.
+    #[default]
+    Standby,
+    /// Estimator converging, pre-check computed; tension loop active, offset at zero.
+    Check,
+    /// Offset and reel laws suppress the perpendicular spin.
+    Detumble,
+    /// Stabilised; the same laws keep damping gently.
+    Stable,
+    /// A fault: offset driven to zero, reel rate to zero.
+    Safe,
+}
+
+impl Mode {
+    /// Short name for telemetry.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Mode::Standby => "standby",
+            Mode::Check => "check",
+            Mode::Detumble => "detumble",
+            Mode::Stable => "stable",
+            Mode::Safe => "safe",
+        }
+    }
+
+    /// [-] numeric code for telemetry (Standby 0 … Safe 4).
+    pub fn index(&self) -> u8 {
+        match self {
+            Mode::Standby => 0,
+            Mode::Check => 1,
+            Mode::Detumble => 2,
+            Mode::Stable => 3,
+            Mode::Safe => 4,
+        }
+    }
+}
+
+/// Faults the supervisor has raised (true = active).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct FaultFlags {
+    /// [-] the clock went backwards (held for `safe_clear_s`)
+    pub clock_backwards: bool,
+    /// [-] clock reads failing beyond `clock_timeout_s`
+    pub clock_read: bool,
+    /// [-] no good tug attitude within `tug_timeout_s`
+    pub tug_stale: bool,
+    /// [-] no valid pose sample within `pose_timeout_s`
+    pub pose_stale: bool,
+    /// [-] no good tension within `tension_timeout_s`
+    pub tension_stale: bool,
+    /// [-] no tether direction (sensor or pose-derived) within `direction_timeout_s`
+    pub direction_stale: bool,
+    /// [-] no good winch reading within `winch_timeout_s`
+    pub winch_stale: bool,
+    /// [-] no good offset reading within `offset_timeout_s` (offset enabled only)
+    pub offset_stale: bool,
+    /// [-] tension above the working limit for `overload_timeout_s`
+    pub tension_overload: bool,
+    /// [-] tension below `tension_min_n` for `slack_timeout_s`
+    pub slack: bool,
+    /// [-] tension below `break_tension_n` for `break_timeout_s`
+    pub tether_break: bool,
+    /// [-] the winch reports stall, runaway or driver fault
+    pub winch_fault: bool,
+    /// [-] the offset stage reports stuck axis or lost home (offset enabled only)
+    pub offset_fault: bool,
+}
+
+impl FaultFlags {
+    /// [-] true when any fault is active.
+    pub fn any(&self) -> bool {
+        self.clock_backwards
+            || self.clock_read
+            || self.tug_stale
+            || self.pose_stale
+            || self.tension_stale
+            || self.direction_stale
+            || self.winch_stale
+            || self.offset_stale
+            || self.tension_overload
+            || self.slack
+            || self.tether_break
+            || self.winch_fault
+            || self.offset_fault
+    }
+}
+
+/// What the controller knows and decided this tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Telemetry {
+    /// [s] controller time since the first tick
+    pub t_s: f32,
+    /// [s] time in the current mode
+    pub mode_time_s: f32,
+    /// [-] estimated debris attitude `q_NB2`, scalar first
+    pub q_nb2_est: [f32; 4],
+    /// [rad/s] estimated debris inertial body rate in `B2`
+    pub omega_b2_est_rad_s: [f32; 3],
+    /// [rad/s] estimated debris rate relative to `O`, in `B2`
+    pub omega_rel_b2_est_rad_s: [f32; 3],
+    /// [rad/s] estimated rate relative to `O` perpendicular to the tether
+    pub omega_perp_est_rad_s: f32,
+    /// [rad/s] estimated rate relative to `O` along the tether (toward the tug)
+    pub omega_par_est_rad_s: f32,
+    /// [-] estimated unit vector from the debris anchor toward the tug, in `B2`
+    pub e_b2_est: [f32; 3],
+    /// [rad] estimated angle between `p2` and `e`
+    pub anchor_angle_est_rad: f32,
+    /// [N] filtered measured tension
+    pub tension_filtered_n: f32,
+    /// [N] tension reference of the reel law
+    pub tension_ref_n: f32,
+    /// [N] tension modulation `ΔT`
+    pub tension_modulation_n: f32,
+    /// [N·m] desired damping torque on the debris, in `B2`
+    pub torque_des_b2_n_m: [f32; 3],
+    /// [N·m] torque the commanded offset realises (at the measured tension), in `B2`
+    pub torque_offset_b2_n_m: [f32; 3],
+    /// [-] active faults
+    pub faults: FaultFlags,
+    /// [-] last pre-check (`computed` false until Check has run)
+    pub precheck: PrecheckReport,
+    /// [-] the estimator has a state (two pose samples seen)
+    pub estimator_initialised: bool,
+    /// [-] the estimator covariance is below the convergence thresholds
+    pub estimator_converged: bool,
+    /// [rad] 1σ attitude uncertainty (largest axis)
+    pub attitude_sigma_rad: f32,
+    /// [rad/s] 1σ rate uncertainty (largest axis)
+    pub rate_sigma_rad_s: f32,
+    /// [-] pose samples accepted by the gate
+    pub pose_accepted_count: u32,
+    /// [-] pose samples rejected by the gate
+    pub pose_rejected_count: u32,
+    /// [-] re-initialisations after consecutive rejections
+    pub estimator_reinit_count: u32,
+    /// [s] time since the last accepted pose sample
+    pub pose_age_s: f32,
+    /// [-] the tether direction came from the pose sensor this tick (direction sensor unusable)
+    pub direction_from_pose: bool,
+}
+
+/// Commands and telemetry of one tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Outputs {
+    /// [m/s] reel rate command, positive pays out; finite, within the winch limits
+    pub reel_rate_cmd_m_s: f32,
+    /// [m] offset command along the first stage axis; finite, within travel, rate-limited
+    pub offset_cmd_u_m: f32,
+    /// [m] offset command along the second stage axis; finite, within travel, rate-limited
+    pub offset_cmd_v_m: f32,
+    /// [-] controller mode
+    pub mode: Mode,
+    /// [-] telemetry
+    pub telemetry: Telemetry,
+}

@@ -1,0 +1,146 @@
+//! PNG plots of a run: debris rates, anchor angle, tension, length, offset.
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use crate::telemetry::Row;
+
+/// A named series of `(t, value)` points.
+pub struct Series<'a> {
+    /// legend label
+    pub label: &'a str,
+    /// points
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Draw one line chart with any number of series into `path`.
+pub fn line_chart(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), String> {
+    let root = BitMapBackend::new(path, (1000, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for s in series {
+        for &(x, y) in &s.points {
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    let pad = ((y1 - y0) * 0.05).max(1e-9 * y1.abs().max(1.0));
+    let (y0, y1) = (y0 - pad, y1 + pad);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(y_label)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let palette = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+    for (i, s) in series.iter().enumerate() {
+        let color = palette[i % palette.len()];
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied().filter(|p| p.1.is_finite()),
+                color.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(s.label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+    }
+    if series.len() > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn series<'a>(rows: &[Row], label: &'a str, f: impl Fn(&Row) -> f64) -> Series<'a> {
+    Series {
+        label,
+        points: rows.iter().map(|r| (r.t, f(r))).collect(),
+    }
+}
+
+/// Write the standard plots of a run into `dir`; returns the files written.
+pub fn write_run_plots(dir: &Path, title: &str, rows: &[Row]) -> Result<Vec<PathBuf>, String> {
+    let mut out = Vec::new();
+    let mut chart = |name: &str, t: &str, y: &str, s: Vec<Series>| -> Result<(), String> {
+        let p = dir.join(name);
+        line_chart(&p, &format!("{title}: {t}"), y, &s)?;
+        out.push(p);
+        Ok(())
+    };
+    chart(
+        "rates.png",
+        "debris rate relative to O",
+        "[deg/s]",
+        vec![
+            series(rows, "ω⊥ (perpendicular to tether)", |r| {
+                r.w_perp.to_degrees()
+            }),
+            series(rows, "ω∥ (along tether)", |r| r.w_par.to_degrees()),
+        ],
+    )?;
+    chart(
+        "anchor_angle.png",
+        "anchor angle (p2 vs tether)",
+        "[deg]",
+        vec![series(rows, "anchor angle", |r| r.anchor_angle_deg)],
+    )?;
+    chart(
+        "tension.png",
+        "tether tension",
+        "[N]",
+        vec![series(rows, "tension", |r| r.tension)],
+    )?;
+    chart(
+        "length.png",
+        "deployed tether length",
+        "[m]",
+        vec![series(rows, "length l", |r| r.len)],
+    )?;
+    chart(
+        "offset.png",
+        "anchor offset",
+        "[m]",
+        vec![
+            series(rows, "u (debris y)", |r| r.off_u),
+            series(rows, "v (debris z)", |r| r.off_v),
+            series(rows, "u command", |r| r.cmd_off_u),
+            series(rows, "v command", |r| r.cmd_off_v),
+        ],
+    )?;
+    Ok(out)
+}

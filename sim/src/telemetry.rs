@@ -1,0 +1,116 @@
+//! The SPEC §6 telemetry contract: `telemetry.csv` (one row per control tick, SI units)
+//! and `summary.json`.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+/// One control tick: truth (from the model state, never from the devices), controller
+/// outputs, and derived measures.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Row {
+    /// [s] time
+    pub t: f64,
+    /// [m] tug position in `N`
+    pub r1_x: f64,
+    /// [m]
+    pub r1_y: f64,
+    /// [m]
+    pub r1_z: f64,
+    /// [m/s] tug velocity in `N`
+    pub v1_x: f64,
+    /// [m/s]
+    pub v1_y: f64,
+    /// [m/s]
+    pub v1_z: f64,
+    /// [-] `q_NB1` scalar
+    pub q1_w: f64,
+    /// [-]
+    pub q1_x: f64,
+    /// [-]
+    pub q1_y: f64,
+    /// [-]
+    pub q1_z: f64,
+    /// [rad/s] tug inertial rate in `B1`
+    pub w1_x: f64,
+    /// [rad/s]
+    pub w1_y: f64,
+    /// [rad/s]
+    pub w1_z: f64,
+    /// [m] debris position in `N`
+    pub r2_x: f64,
+    /// [m]
+    pub r2_y: f64,
+    /// [m]
+    pub r2_z: f64,
+    /// [m/s] debris velocity in `N`
+    pub v2_x: f64,
+    /// [m/s]
+    pub v2_y: f64,
+    /// [m/s]
+    pub v2_z: f64,
+    /// [-] `q_NB2` scalar
+    pub q2_w: f64,
+    /// [-]
+    pub q2_x: f64,
+    /// [-]
+    pub q2_y: f64,
+    /// [-]
+    pub q2_z: f64,
+    /// [rad/s] debris inertial rate in `B2`
+    pub w2_x: f64,
+    /// [rad/s]
+    pub w2_y: f64,
+    /// [rad/s]
+    pub w2_z: f64,
+    /// [m] unstretched deployed length `l`
+    pub len: f64,
+    /// [m/s] `l̇`
+    pub len_rate: f64,
+    /// [m] offset along `M2` column 1 (debris `y`)
+    pub off_u: f64,
+    /// [m] offset along `M2` column 2 (debris `z`)
+    pub off_v: f64,
+    /// [N] tether tension
+    pub tension: f64,
+    /// controller mode (`hold` when no controller runs)
+    pub mode: &'static str,
+    /// [rad/s] estimated debris inertial rate in `B2` (NaN when no estimator runs)
+    pub est_w2_x: f64,
+    /// [rad/s]
+    pub est_w2_y: f64,
+    /// [rad/s]
+    pub est_w2_z: f64,
+    /// [m/s] reel-rate command
+    pub cmd_reel_rate: f64,
+    /// [m] offset command `u`
+    pub cmd_off_u: f64,
+    /// [m] offset command `v`
+    pub cmd_off_v: f64,
+    /// [rad/s] true debris rate relative to `O`, perpendicular to the tether
+    pub w_perp: f64,
+    /// [rad/s] true debris rate relative to `O`, along the tether
+    pub w_par: f64,
+    /// [deg] angle between the anchor vector `p2` and the tether direction `e`
+    pub anchor_angle_deg: f64,
+    /// [m] anchor-to-anchor distance ρ
+    pub rho: f64,
+    /// [m] centre-of-mass separation
+    pub separation: f64,
+    /// [-] tether direction `e` (debris anchor toward tug) in `B2`
+    pub e2_x: f64,
+    /// [-]
+    pub e2_y: f64,
+    /// [-]
+    pub e2_z: f64,
+}
+
+/// Write the rows as CSV with a header row.
+pub fn write_csv(path: &Path, rows: &[Row]) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_path(path)?;
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(())
+}
