@@ -91,20 +91,6 @@ pub(crate) fn skew(v: &Vector3<f32>) -> Matrix3<f32> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// `x` clamped to `[lo, hi]`; a non-finite `x` maps to `fallback` (itself clamped).
-pub(crate) fn clamp_or(x: f32, lo: f32, hi: f32, fallback: f32) -> f32 {
-    let y = if x.is_finite() { x } else { fallback };
-    if y < lo {
-        lo
-    } else if y > hi {
-        hi
-    } else if y.is_finite() {
-        y
-    } else {
-        0.0_f32.clamp(lo, hi)
-    }
-}
-
 /// Move `prev` toward `target` by at most `step` (rate or acceleration limit).
 pub(crate) fn slew(prev: f32, target: f32, step: f32) -> f32 {
     let d = target - prev;

@@ -326,8 +326,7 @@ fn sck_error_is_reported_as_a_comm_error() {
 
 #[test]
 fn clock_error_keeps_the_clock_error_kind() {
-    let mut sck = sck_reset();
-    sck.extend(sck_pulses(0));
+    let sck = sck_reset();
     let mut cell = match LoadCell::new(
         PinMock::new(&[PinTx::get(State::Low)]),
         PinMock::new(&sck),

@@ -1,0 +1,224 @@
+//! Capability pre-check (the paper's "estimation formula"): can the tether hold and damp
+//! the debris spin, how long will it take, and what axial spin stays.
+//!
+//! Pure function of the configuration and the state at the start of detumbling.
+//! Derivation, assumptions and the numbers it was checked against: `docs/precheck.md`.
+
+use crate::config::Config;
+use crate::math::{angle_between, normalize, vec3};
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+/// [s] value reported as the time to stabilise when the spin will not be stabilised.
+pub const NEVER_S: f32 = 1.0e6;
+
+/// Result of the pre-check.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct PrecheckReport {
+    /// [rad/s²] largest angular acceleration the controller's torque channel can impose
+    /// about each body axis at the sustained tension (offset channel; reel channel when
+    /// the offset is disabled)
+    pub alpha_max_rad_s2: [f32; 3],
+    /// [rad/s²] `T_max δ_max / J_k` at the working-load limit (SPEC §4 literal; not sustainable)
+    pub alpha_max_working_limit_rad_s2: [f32; 3],
+    /// [s] predicted time from the start of Detumble until Stable is declared
+    pub time_to_stabilize_s: f32,
+    /// [-] the pendulum plus the controller's work can hold the initial spin
+    pub capturable: bool,
+    /// [-] capturable and `time_to_stabilize_s <= budget_s`
+    pub stabilizable_within_budget: bool,
+    /// [rad/s] axial spin relative to `O` that remains (`L·e / eᵀJe`), not chased
+    pub residual_axial_spin_rad_s: f32,
+    /// [-] the report was computed from finite inputs
+    pub computed: bool,
+    /// [N] tension the prediction uses
+    pub tension_used_n: f32,
+    /// [rad/s] initial rate perpendicular to the tether
+    pub omega_perp_rad_s: f32,
+    /// [rad] initial angle between `a2` and `e`
+    pub anchor_angle_rad: f32,
+    /// [J] initial pendulum energy (perpendicular kinetic + potential)
+    pub energy_j: f32,
+    /// [J] energy the system can absorb in the first swing (well depth + controller work)
+    pub capture_energy_j: f32,
+    /// [N·m] damping torque the channel delivers when saturated
+    pub damping_torque_n_m: f32,
+}
+
+fn inertia(config: &Config) -> Matrix3<f32> {
+    Matrix3::from_fn(|r, c| {
+        config
+            .debris_inertia_b2_kg_m2
+            .get(r)
+            .and_then(|row| row.get(c))
+            .copied()
+            .unwrap_or(0.0)
+    })
+}
+
+/// Predict the detumble from the state at its start.
+///
+/// `omega_rel_b2_rad_s`: debris rate relative to `O` in `B2`; `e_b2`: unit vector from the
+/// anchor toward the tug in `B2`; `tension_n`: the sustained (mean) towing tension, normally
+/// `T_n = F m2/(m1+m2)` (a non-finite or non-positive value falls back to it);
+/// `budget_s`: time allowed.
+///
+/// ```
+/// use tst_controller::{precheck, Config};
+/// use nalgebra::Vector3;
+/// let c = Config::scenario_of_record();
+/// let d = core::f32::consts::PI / 180.0;
+/// let r = precheck(&c, Vector3::new(0.3 * d, 4.0 * d, -2.0 * d), Vector3::x(), 13.33, 120.0);
+/// assert!(r.capturable && r.stabilizable_within_budget);
+/// ```
+pub fn precheck(
+    config: &Config,
+    omega_rel_b2_rad_s: Vector3<f32>,
+    e_b2: Vector3<f32>,
+    tension_n: f32,
+    budget_s: f32,
+) -> PrecheckReport {
+    let mut rep = PrecheckReport {
+        time_to_stabilize_s: NEVER_S,
+        ..PrecheckReport::default()
+    };
+    let (Some(e), true) = (normalize(e_b2), omega_rel_b2_rad_s.iter().all(|x| x.is_finite())) else {
+        return rep;
+    };
+    let j = inertia(config);
+    let a2 = vec3(config.anchor_a2_b2_m).unwrap_or_else(Vector3::zeros);
+    let m_u = vec3(config.offset_axis_u_b2).unwrap_or_else(Vector3::zeros);
+    let m_v = vec3(config.offset_axis_v_b2).unwrap_or_else(Vector3::zeros);
+    let a2_len = a2.norm();
+    let t_n = config.nominal_tension_n();
+    let t = if tension_n.is_finite() && tension_n > 0.0 { tension_n } else { t_n };
+    let t = t.clamp(0.0, config.tension_working_limit_n);
+    rep.tension_used_n = t;
+
+    let w = omega_rel_b2_rad_s;
+    let w_par = w.dot(&e);
+    let w_perp = w - e * w_par;
+    rep.omega_perp_rad_s = w_perp.norm();
+    let theta0 = angle_between(&a2, &e);
+    rep.anchor_angle_rad = theta0;
+
+    // Residual axial spin: tether torques are ⟂ e, so L·e survives the detumble.
+    let j_par = e.dot(&(j * e));
+    rep.residual_axial_spin_rad_s = if j_par > 0.0 { e.dot(&(j * w)) / j_par } else { w_par };
+
+    // Per-axis authority. Offset channel: τ = T (M2 δ) × e, |δ_j| ≤ δ_max.
+    let dmax = config.offset_travel_m;
+    let ref_hi = config.reel_tension_ref_max_n;
+    let ref_lo = config.reel_tension_ref_min_n;
+    let base = t.clamp(ref_lo, ref_hi);
+    let dt_up = (ref_hi - base).max(0.0);
+    let dt_dn = (base - ref_lo).max(0.0);
+    let cu = m_u.cross(&e);
+    let cv = m_v.cross(&e);
+    let ae = a2.cross(&e);
+    let diag = [j.m11, j.m22, j.m33];
+    let mut alpha = [0.0_f32; 3];
+    let mut alpha_wl = [0.0_f32; 3];
+    for (k, (a_out, (a_wl, jk))) in alpha.iter_mut().zip(alpha_wl.iter_mut().zip(diag.iter())).enumerate() {
+        let lever = dmax * (cu.get(k).copied().unwrap_or(0.0).abs() + cv.get(k).copied().unwrap_or(0.0).abs());
+        let reel = dt_up.max(dt_dn) * ae.get(k).copied().unwrap_or(0.0).abs();
+        if *jk > 0.0 {
+            *a_out = if config.offset_enabled { t * lever / jk } else { reel / jk };
+            *a_wl = config.tension_working_limit_n * dmax / jk;
+        }
+    }
+    rep.alpha_max_rad_s2 = alpha;
+    rep.alpha_max_working_limit_rad_s2 = alpha_wl;
+
+    // Perpendicular inertia: about the initial swing axis for the energy, the largest
+    // perpendicular moment for the decay (the slower axis sets the time).
+    let j_swing = match normalize(w_perp) {
+        Some(n) => n.dot(&(j * n)),
+        None => match normalize(ae) {
+            Some(n) => n.dot(&(j * n)),
+            None => diag.iter().copied().fold(0.0, f32::max),
+        },
+    };
+    let j_perp_max = {
+        let b1 = normalize(cu).or_else(|| normalize(e.cross(&Vector3::x()))).unwrap_or_else(Vector3::y);
+        let b1 = normalize(b1 - e * b1.dot(&e)).unwrap_or_else(Vector3::y);
+        let b2 = e.cross(&b1);
+        // Largest eigenvalue of the 2×2 perpendicular block.
+        let (p, q, r) = (b1.dot(&(j * b1)), b1.dot(&(j * b2)), b2.dot(&(j * b2)));
+        0.5 * (p + r) + libm::sqrtf(0.25 * (p - r) * (p - r) + q * q)
+    };
+    if !(j_swing > 0.0 && j_perp_max > 0.0) {
+        return rep;
+    }
+
+    let k_pend = t * a2_len;
+    let energy = 0.5 * w_perp.dot(&(j * w_perp)) + k_pend * (1.0 - libm::cosf(theta0));
+    rep.energy_j = energy;
+    let omega_a0 = libm::sqrtf(2.0 * energy.max(0.0) / j_swing);
+
+    // Servo ramp: the torque builds up over δ_max / v_off (plus the servo lag).
+    let t_ramp = dmax / config.offset_max_rate_m_s + config.offset_time_constant_s;
+    let tau_off = if config.offset_enabled { (t * dmax).min(config.offset_torque_limit_n_m) } else { 0.0 };
+    rep.damping_torque_n_m = if config.offset_enabled { tau_off } else { dt_up.max(dt_dn) * a2_len };
+
+    // Capture: first swing from θ0 toward π. Offset work ∫τ|cos θ|dθ ≤ 2τ, minus the half
+    // torque lost while ramping; reel work η·2|a2|ΔT_up with η = 1/4 (tension tracking
+    // about one half at the pendulum frequency, times one half for the k_E-limited rise).
+    let ramp_angle = (omega_a0 * t_ramp).min(core::f32::consts::FRAC_PI_2);
+    let w_off = tau_off * (2.0 - 0.5 * ramp_angle);
+    let w_mod = 0.25 * 2.0 * a2_len * dt_up;
+    let capture = 2.0 * k_pend + w_off + w_mod;
+    rep.capture_energy_j = capture;
+    rep.capturable = energy < capture;
+    rep.computed = true;
+    if !rep.capturable {
+        return rep;
+    }
+
+    let omega_n = libm::sqrtf(k_pend / j_perp_max);
+    let omega_thr = config
+        .stable_enter_omega_perp_rad_s
+        .min(omega_n * config.stable_enter_anchor_angle_rad);
+    let time = if config.offset_enabled && tau_off > 0.0 {
+        let kd = config.offset_damping_gain_n_m_s;
+        let omega_sat = if kd > 0.0 { tau_off / kd } else { f32::INFINITY };
+        // Saturated (bang-bang) phase: dω_a/dt = −(2/π) τ/J for a planar swing.
+        let t_sat = if omega_a0 > omega_sat {
+            core::f32::consts::FRAC_PI_2 * j_perp_max * (omega_a0 - omega_sat) / tau_off
+        } else {
+            0.0
+        };
+        // Linear phase: slowest root of J s² + K_d s + K.
+        let zeta = if k_pend > 0.0 { kd / (2.0 * libm::sqrtf(k_pend * j_perp_max)) } else { 0.0 };
+        let sigma = if zeta <= 1.0 {
+            zeta * omega_n
+        } else {
+            omega_n * (zeta - libm::sqrtf(zeta * zeta - 1.0))
+        };
+        let start = omega_a0.min(omega_sat);
+        let t_lin = if start > omega_thr && sigma > 0.0 {
+            libm::logf(start / omega_thr) / sigma
+        } else if start > omega_thr {
+            NEVER_S
+        } else {
+            0.0
+        };
+        0.5 * t_ramp + t_sat + t_lin + config.stable_hold_s
+    } else {
+        // Reel only: dθ_a/dt = −η k_E |a2|² θ_a³ / (8J), η = 1/2 (tension tracking).
+        let k_eff = 0.5 * config.reel_energy_gain_n_s_m;
+        let theta_a0 = if omega_n > 0.0 { (omega_a0 / omega_n).min(1.0) } else { 0.0 };
+        let theta_thr = if omega_n > 0.0 { omega_thr / omega_n } else { 0.0 };
+        if theta_a0 <= theta_thr {
+            config.stable_hold_s
+        } else if k_eff > 0.0 && theta_thr > 0.0 && a2_len > 0.0 {
+            (1.0 / (theta_thr * theta_thr) - 1.0 / (theta_a0 * theta_a0)) * 4.0 * j_perp_max / (k_eff * a2_len * a2_len)
+                + config.stable_hold_s
+        } else {
+            NEVER_S
+        }
+    };
+    rep.time_to_stabilize_s = if time.is_finite() { time.min(NEVER_S) } else { NEVER_S };
+    rep.stabilizable_within_budget = budget_s.is_finite() && rep.time_to_stabilize_s <= budget_s;
+    rep
+}

@@ -1,0 +1,176 @@
+//! Thin runner: reads every device through the `tst-hal` traits, steps the controller,
+//! writes the commands. All decisions stay in [`Controller::step`].
+
+use crate::controller::Controller;
+use crate::types::{Inputs, Outputs, ReadErrors};
+use tst_hal::{Clock, OffsetActuator, RelativePoseSensor, TensionSensor, TetherDirectionSensor, TugAttitudeSensor, Winch};
+
+/// The devices the controller talks to.
+#[derive(Debug)]
+pub struct Devices<C, A, P, T, D, W, O> {
+    /// Monotonic clock.
+    pub clock: C,
+    /// Tug attitude (ADCS).
+    pub tug: A,
+    /// Relative-pose sensor.
+    pub pose: P,
+    /// Load cell.
+    pub tension: T,
+    /// Tether direction sensor.
+    pub direction: D,
+    /// Winch.
+    pub winch: W,
+    /// Offset actuator.
+    pub offset: O,
+}
+
+/// Command writes that failed on the last tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WriteErrors {
+    /// [-] `Winch::command_rate` returned `Err`
+    pub winch: bool,
+    /// [-] `OffsetActuator::command_position` returned `Err`
+    pub offset: bool,
+}
+
+/// Controller plus devices; one [`Runner::tick`] per control period.
+#[derive(Debug)]
+pub struct Runner<C, A, P, T, D, W, O> {
+    devices: Devices<C, A, P, T, D, W, O>,
+    controller: Controller,
+    last: Inputs,
+    write_errors: WriteErrors,
+    write_error_count: u32,
+}
+
+impl<C, A, P, T, D, W, O> Runner<C, A, P, T, D, W, O>
+where
+    C: Clock,
+    A: TugAttitudeSensor,
+    P: RelativePoseSensor,
+    T: TensionSensor,
+    D: TetherDirectionSensor,
+    W: Winch,
+    O: OffsetActuator,
+{
+    /// Wrap devices and a controller.
+    pub fn new(devices: Devices<C, A, P, T, D, W, O>, controller: Controller) -> Self {
+        Runner {
+            devices,
+            controller,
+            last: Inputs::default(),
+            write_errors: WriteErrors::default(),
+            write_error_count: 0,
+        }
+    }
+
+    /// Read all devices, step the controller, write the commands.
+    ///
+    /// A failed read keeps the previous sample and raises its `read_errors` flag; a failed
+    /// write is recorded in [`Runner::write_errors`] (the next tick's readbacks show the effect).
+    pub fn tick(&mut self) -> Outputs {
+        let d = &mut self.devices;
+        let mut re = ReadErrors::default();
+        let mut inp = self.last;
+        match d.clock.now_us() {
+            Ok(t) => inp.t_us = t,
+            Err(_) => re.clock = true,
+        }
+        match d.tug.read_attitude() {
+            Ok(s) => inp.tug = s,
+            Err(_) => re.tug = true,
+        }
+        match d.pose.read_pose() {
+            Ok(s) => inp.pose = s,
+            Err(_) => re.pose = true,
+        }
+        match d.tension.read_tension() {
+            Ok(s) => inp.tension = s,
+            Err(_) => re.tension = true,
+        }
+        match d.direction.read_direction() {
+            Ok(s) => inp.direction = s,
+            Err(_) => re.direction = true,
+        }
+        match d.winch.read() {
+            Ok(s) => inp.winch = s,
+            Err(_) => re.winch = true,
+        }
+        match d.offset.read() {
+            Ok(s) => inp.offset = s,
+            Err(_) => re.offset = true,
+        }
+        inp.read_errors = re;
+        self.last = inp;
+        let out = self.controller.step(&inp);
+
+        // The controller already honours its configured limits; the device's own readback
+        // limits are applied as well so a mismatched configuration cannot cause OutOfRange.
+        let wl = d.winch.limits();
+        let rate = clamp_sym(out.reel_rate_cmd_m_s, wl.max_rate_m_s);
+        let ol = d.offset.limits();
+        let u = clamp_sym(out.offset_cmd_u_m, ol.travel_m);
+        let v = clamp_sym(out.offset_cmd_v_m, ol.travel_m);
+        self.write_errors = WriteErrors {
+            winch: d.winch.command_rate(rate).is_err(),
+            offset: d.offset.command_position(u, v).is_err(),
+        };
+        if self.write_errors.winch || self.write_errors.offset {
+            self.write_error_count = self.write_error_count.saturating_add(1);
+        }
+        out
+    }
+
+    /// The controller (read-only).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The controller (to reset it).
+    pub fn controller_mut(&mut self) -> &mut Controller {
+        &mut self.controller
+    }
+
+    /// The inputs built on the last tick.
+    pub fn last_inputs(&self) -> &Inputs {
+        &self.last
+    }
+
+    /// Command writes that failed on the last tick.
+    pub fn write_errors(&self) -> WriteErrors {
+        self.write_errors
+    }
+
+    /// [-] ticks on which at least one command write failed.
+    pub fn write_error_count(&self) -> u32 {
+        self.write_error_count
+    }
+
+    /// The devices (e.g. to inspect simulated hardware).
+    pub fn devices(&self) -> &Devices<C, A, P, T, D, W, O> {
+        &self.devices
+    }
+
+    /// The devices, mutable.
+    pub fn devices_mut(&mut self) -> &mut Devices<C, A, P, T, D, W, O> {
+        &mut self.devices
+    }
+
+    /// Give the devices and the controller back.
+    pub fn destroy(self) -> (Devices<C, A, P, T, D, W, O>, Controller) {
+        (self.devices, self.controller)
+    }
+
+    /// Same as [`Runner::destroy`].
+    pub fn into_parts(self) -> (Devices<C, A, P, T, D, W, O>, Controller) {
+        self.destroy()
+    }
+}
+
+/// `x` within `±lim`; zero when either is unusable.
+fn clamp_sym(x: f32, lim: f32) -> f32 {
+    if !(x.is_finite() && lim.is_finite() && lim >= 0.0) {
+        return 0.0;
+    }
+    x.clamp(-lim, lim)
+}

@@ -1,0 +1,233 @@
+//! Mode and fault supervisor: `Standby → Check → Detumble ⇄ Stable`, `Safe` on faults.
+//!
+//! Timers count controller ticks (`tick_s` each), not clock differences, so a faulty
+//! clock cannot stretch or freeze them. Mode table: `docs/controller.md` §5.
+
+use crate::config::Config;
+use crate::types::{FaultFlags, Mode};
+
+/// Sensor and actuator health seen by the controller this tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Health {
+    /// [-] the clock went backwards this tick
+    pub clock_backwards: bool,
+    /// [-] the clock read failed this tick
+    pub clock_read_error: bool,
+    /// [s] age of the last good tug sample (None: never had one)
+    pub tug_age_s: Option<f32>,
+    /// [s] age of the last valid pose sample
+    pub pose_age_s: Option<f32>,
+    /// [s] age of the last good tension sample
+    pub tension_age_s: Option<f32>,
+    /// [s] age of the last usable tether direction (sensor or pose-derived)
+    pub direction_age_s: Option<f32>,
+    /// [s] age of the last good winch reading
+    pub winch_age_s: Option<f32>,
+    /// [s] age of the last good offset reading
+    pub offset_age_s: Option<f32>,
+    /// [N] latest good tension (None when the sensor is unusable)
+    pub tension_n: Option<f32>,
+    /// [-] the winch reports a fault
+    pub winch_fault: bool,
+    /// [-] the offset stage reports a fault
+    pub offset_fault: bool,
+}
+
+/// What the estimator says about the debris this tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Measures {
+    /// [-] the estimator has a state
+    pub initialised: bool,
+    /// [-] the estimator has converged
+    pub converged: bool,
+    /// [rad/s] estimated perpendicular rate relative to `O`
+    pub omega_perp_rad_s: f32,
+    /// [rad] estimated anchor angle
+    pub anchor_angle_rad: f32,
+}
+
+/// The supervisor state machine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Supervisor {
+    config: Config,
+    mode: Mode,
+    mode_time_s: f32,
+    boot_s: f32,
+    clock_err_s: f32,
+    clock_back_hold_s: f32,
+    overload_s: f32,
+    slack_s: f32,
+    break_s: f32,
+    winch_fault_ticks: u32,
+    offset_fault_ticks: u32,
+    enter_s: f32,
+    exit_s: f32,
+    clear_s: f32,
+    faults: FaultFlags,
+    precheck_due: bool,
+}
+
+impl Supervisor {
+    /// A supervisor in Standby.
+    pub fn new(config: &Config) -> Supervisor {
+        Supervisor {
+            config: *config,
+            mode: Mode::Standby,
+            mode_time_s: 0.0,
+            boot_s: 0.0,
+            clock_err_s: 0.0,
+            clock_back_hold_s: 0.0,
+            overload_s: 0.0,
+            slack_s: 0.0,
+            break_s: 0.0,
+            winch_fault_ticks: 0,
+            offset_fault_ticks: 0,
+            enter_s: 0.0,
+            exit_s: 0.0,
+            clear_s: 0.0,
+            faults: FaultFlags::default(),
+            precheck_due: false,
+        }
+    }
+
+    /// Back to Standby with all timers cleared.
+    pub fn reset(&mut self) {
+        *self = Supervisor::new(&self.config);
+    }
+
+    /// [-] current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// [s] time in the current mode.
+    pub fn mode_time_s(&self) -> f32 {
+        self.mode_time_s
+    }
+
+    /// [-] active faults.
+    pub fn faults(&self) -> FaultFlags {
+        self.faults
+    }
+
+    /// [-] true on the tick Check hands over to Detumble: run the pre-check now.
+    pub fn precheck_due(&self) -> bool {
+        self.precheck_due
+    }
+
+    fn stale(&self, age: Option<f32>, timeout_s: f32) -> bool {
+        match age {
+            Some(a) => !(a <= timeout_s),
+            None => self.boot_s > self.config.startup_grace_s,
+        }
+    }
+
+    fn fresh(age: Option<f32>, timeout_s: f32) -> bool {
+        matches!(age, Some(a) if a <= timeout_s)
+    }
+
+    fn evaluate_faults(&mut self, h: &Health) -> FaultFlags {
+        let c = &self.config;
+        let dt = c.tick_s;
+        self.clock_err_s = if h.clock_read_error { self.clock_err_s + dt } else { 0.0 };
+        if h.clock_backwards {
+            self.clock_back_hold_s = c.safe_clear_s.max(dt);
+        } else {
+            self.clock_back_hold_s = (self.clock_back_hold_s - dt).max(0.0);
+        }
+        let tension_ok = h.tension_n.filter(|t| t.is_finite());
+        let tick = |timer: f32, cond: bool| if cond { (timer + dt).min(1.0e6) } else { 0.0 };
+        self.overload_s = tick(self.overload_s, matches!(tension_ok, Some(t) if t > c.tension_working_limit_n));
+        self.slack_s = tick(self.slack_s, matches!(tension_ok, Some(t) if t < c.tension_min_n));
+        self.break_s = tick(self.break_s, matches!(tension_ok, Some(t) if t < c.break_tension_n));
+        self.winch_fault_ticks = if h.winch_fault { self.winch_fault_ticks.saturating_add(1) } else { 0 };
+        self.offset_fault_ticks = if h.offset_fault { self.offset_fault_ticks.saturating_add(1) } else { 0 };
+        FaultFlags {
+            clock_backwards: self.clock_back_hold_s > 0.0,
+            clock_read: self.clock_err_s > c.clock_timeout_s,
+            tug_stale: self.stale(h.tug_age_s, c.tug_timeout_s),
+            pose_stale: self.stale(h.pose_age_s, c.pose_timeout_s),
+            tension_stale: self.stale(h.tension_age_s, c.tension_timeout_s),
+            direction_stale: self.stale(h.direction_age_s, c.direction_timeout_s),
+            winch_stale: self.stale(h.winch_age_s, c.winch_timeout_s),
+            offset_stale: c.offset_enabled && self.stale(h.offset_age_s, c.offset_timeout_s),
+            tension_overload: self.overload_s >= c.overload_timeout_s,
+            slack: self.slack_s >= c.slack_timeout_s,
+            tether_break: self.break_s >= c.break_timeout_s,
+            // Two ticks of debounce against a single corrupted status word.
+            winch_fault: self.winch_fault_ticks >= 2,
+            offset_fault: c.offset_enabled && self.offset_fault_ticks >= 2,
+        }
+    }
+
+    fn enter(&mut self, mode: Mode) {
+        if mode != self.mode {
+            self.mode = mode;
+            self.mode_time_s = 0.0;
+            self.enter_s = 0.0;
+            self.exit_s = 0.0;
+            self.clear_s = 0.0;
+        }
+    }
+
+    /// Advance one tick and return the mode to apply this tick.
+    pub fn update(&mut self, h: &Health, m: &Measures) -> Mode {
+        let dt = self.config.tick_s;
+        self.boot_s = (self.boot_s + dt).min(1.0e9);
+        self.mode_time_s = (self.mode_time_s + dt).min(1.0e9);
+        self.precheck_due = false;
+        self.faults = self.evaluate_faults(h);
+        let c = self.config;
+        if self.faults.any() {
+            self.enter(Mode::Safe);
+            self.clear_s = 0.0;
+            return self.mode;
+        }
+        match self.mode {
+            Mode::Safe => {
+                self.clear_s += dt;
+                if self.clear_s >= c.safe_clear_s {
+                    self.enter(Mode::Standby);
+                }
+            }
+            Mode::Standby => {
+                let ready = Self::fresh(h.tug_age_s, c.tug_timeout_s)
+                    && Self::fresh(h.tension_age_s, c.tension_timeout_s)
+                    && Self::fresh(h.direction_age_s, c.direction_timeout_s)
+                    && Self::fresh(h.winch_age_s, c.winch_timeout_s)
+                    && (!c.offset_enabled || Self::fresh(h.offset_age_s, c.offset_timeout_s))
+                    && m.initialised;
+                if ready {
+                    self.enter(Mode::Check);
+                }
+            }
+            Mode::Check => {
+                if !m.initialised {
+                    self.enter(Mode::Standby);
+                } else if m.converged || self.mode_time_s >= c.check_max_s {
+                    self.precheck_due = true;
+                    self.enter(Mode::Detumble);
+                }
+            }
+            Mode::Detumble => {
+                let calm = m.converged
+                    && m.omega_perp_rad_s < c.stable_enter_omega_perp_rad_s
+                    && m.anchor_angle_rad < c.stable_enter_anchor_angle_rad;
+                self.enter_s = if calm { self.enter_s + dt } else { 0.0 };
+                if self.enter_s >= c.stable_hold_s {
+                    self.enter(Mode::Stable);
+                }
+            }
+            Mode::Stable => {
+                let rough = !m.initialised
+                    || !(m.omega_perp_rad_s <= c.stable_exit_omega_perp_rad_s)
+                    || !(m.anchor_angle_rad <= c.stable_exit_anchor_angle_rad);
+                self.exit_s = if rough { self.exit_s + dt } else { 0.0 };
+                if self.exit_s >= c.stable_exit_hold_s {
+                    self.enter(Mode::Detumble);
+                }
+            }
+        }
+        self.mode
+    }
+}
