@@ -47,6 +47,9 @@ pub struct Config {
     pub offset_travel_m: f32,
     /// [m/s] offset rate limit per axis
     pub offset_max_rate_m_s: f32,
+    /// [m/s²] acceleration limit the controller puts on its own offset command (the winch,
+    /// lagging 0.2 s, must follow the span rate the stage causes)
+    pub offset_max_accel_m_s2: f32,
     /// [s] offset servo time constant
     pub offset_time_constant_s: f32,
     /// [N] tether working-load limit
@@ -123,6 +126,8 @@ pub struct Config {
     pub reel_tension_ref_min_n: f32,
     /// [N] upper bound of the tension reference
     pub reel_tension_ref_max_n: f32,
+    /// [N/s] slew limit of the tension reference (a step would ring the axial mode)
+    pub reel_tension_ref_rate_n_s: f32,
     /// [s] time constant of the base-tension tracker (mean tension is set by thrust)
     pub reel_base_tension_time_constant_s: f32,
     /// [1/s] weak length-hold gain
@@ -248,6 +253,7 @@ impl Config {
             winch_stop_margin_m: 1.0,
             offset_travel_m: 0.5,
             offset_max_rate_m_s: 0.1,
+            offset_max_accel_m_s2: 0.05,
             offset_time_constant_s: 0.5,
             tension_working_limit_n: 500.0,
             tension_min_n: 2.0,
@@ -279,13 +285,14 @@ impl Config {
             offset_align_gain_n_m: 0.0,
             offset_torque_limit_n_m: 20.0,
             offset_regularisation: 0.1,
-            reel_damping_ratio: 0.5,
-            reel_integral_ratio: 1.0,
+            reel_damping_ratio: 0.7,
+            reel_integral_ratio: 0.5,
             reel_integral_leak_s: 30.0,
-            reel_tension_filter_s: 0.1,
+            reel_tension_filter_s: 0.0,
             reel_energy_gain_n_s_m: 100.0,
             reel_tension_ref_min_n: 5.0,
             reel_tension_ref_max_n: 40.0,
+            reel_tension_ref_rate_n_s: 5.0,
             reel_base_tension_time_constant_s: 60.0,
             reel_length_hold_gain_per_s: 0.005,
             reel_overload_fraction: 0.6,
@@ -353,7 +360,10 @@ impl Config {
         let [a, b, c] = self.offset_axis_u_b2;
         let [d, e, f] = self.offset_axis_v_b2;
         if (a * d + b * e + c * f).abs() > 1.0e-3 {
-            return Err(err("offset_axis_v_b2", "must be orthogonal to offset_axis_u_b2"));
+            return Err(err(
+                "offset_axis_v_b2",
+                "must be orthogonal to offset_axis_u_b2",
+            ));
         }
         finite3("tug_exit_a1_b1_m", self.tug_exit_a1_b1_m)?;
         positive("tether_ea_n", self.tether_ea_n)?;
@@ -367,15 +377,22 @@ impl Config {
         positive("winch_time_constant_s", self.winch_time_constant_s)?;
         non_negative("winch_stop_margin_m", self.winch_stop_margin_m)?;
         if 2.0 * self.winch_stop_margin_m >= self.winch_max_length_m - self.winch_min_length_m {
-            return Err(err("winch_stop_margin_m", "must be less than half the length range"));
+            return Err(err(
+                "winch_stop_margin_m",
+                "must be less than half the length range",
+            ));
         }
         positive("offset_travel_m", self.offset_travel_m)?;
         positive("offset_max_rate_m_s", self.offset_max_rate_m_s)?;
+        positive("offset_max_accel_m_s2", self.offset_max_accel_m_s2)?;
         positive("offset_time_constant_s", self.offset_time_constant_s)?;
         positive("tension_working_limit_n", self.tension_working_limit_n)?;
         non_negative("tension_min_n", self.tension_min_n)?;
         if self.tension_min_n >= self.tension_working_limit_n {
-            return Err(err("tension_min_n", "must be below tension_working_limit_n"));
+            return Err(err(
+                "tension_min_n",
+                "must be below tension_working_limit_n",
+            ));
         }
         positive("pose_attitude_sigma_rad", self.pose_attitude_sigma_rad)?;
         positive("pose_period_s", self.pose_period_s)?;
@@ -402,8 +419,14 @@ impl Config {
             return Err(err("est_substeps", "must be in 1..=20"));
         }
         positive("est_max_rate_rad_s", self.est_max_rate_rad_s)?;
-        positive("est_converged_rate_sigma_rad_s", self.est_converged_rate_sigma_rad_s)?;
-        positive("est_converged_attitude_sigma_rad", self.est_converged_attitude_sigma_rad)?;
+        positive(
+            "est_converged_rate_sigma_rad_s",
+            self.est_converged_rate_sigma_rad_s,
+        )?;
+        positive(
+            "est_converged_attitude_sigma_rad",
+            self.est_converged_attitude_sigma_rad,
+        )?;
         non_negative("offset_damping_gain_n_m_s", self.offset_damping_gain_n_m_s)?;
         non_negative("offset_align_gain_n_m", self.offset_align_gain_n_m)?;
         positive("offset_torque_limit_n_m", self.offset_torque_limit_n_m)?;
@@ -419,42 +442,77 @@ impl Config {
             return Err(err("reel_tension_ref_min_n", "must exceed tension_min_n"));
         }
         if self.reel_tension_ref_max_n <= self.reel_tension_ref_min_n {
-            return Err(err("reel_tension_ref_max_n", "must exceed reel_tension_ref_min_n"));
+            return Err(err(
+                "reel_tension_ref_max_n",
+                "must exceed reel_tension_ref_min_n",
+            ));
         }
         if self.reel_tension_ref_max_n >= self.tension_working_limit_n {
-            return Err(err("reel_tension_ref_max_n", "must be below tension_working_limit_n"));
+            return Err(err(
+                "reel_tension_ref_max_n",
+                "must be below tension_working_limit_n",
+            ));
         }
-        positive("reel_base_tension_time_constant_s", self.reel_base_tension_time_constant_s)?;
-        non_negative("reel_length_hold_gain_per_s", self.reel_length_hold_gain_per_s)?;
+        positive("reel_tension_ref_rate_n_s", self.reel_tension_ref_rate_n_s)?;
+        positive(
+            "reel_base_tension_time_constant_s",
+            self.reel_base_tension_time_constant_s,
+        )?;
+        non_negative(
+            "reel_length_hold_gain_per_s",
+            self.reel_length_hold_gain_per_s,
+        )?;
         positive("reel_overload_fraction", self.reel_overload_fraction)?;
         if self.reel_overload_fraction >= 1.0 {
             return Err(err("reel_overload_fraction", "must be below 1"));
         }
-        if self.reel_overload_fraction * self.tension_working_limit_n <= self.reel_tension_ref_max_n {
-            return Err(err("reel_overload_fraction", "threshold must exceed reel_tension_ref_max_n"));
+        if self.reel_overload_fraction * self.tension_working_limit_n <= self.reel_tension_ref_max_n
+        {
+            return Err(err(
+                "reel_overload_fraction",
+                "threshold must exceed reel_tension_ref_max_n",
+            ));
         }
         non_negative("reel_overload_gain_m_s_n", self.reel_overload_gain_m_s_n)?;
         non_negative("reel_slack_tension_n", self.reel_slack_tension_n)?;
         if self.reel_slack_tension_n >= self.reel_tension_ref_min_n {
-            return Err(err("reel_slack_tension_n", "must be below reel_tension_ref_min_n"));
+            return Err(err(
+                "reel_slack_tension_n",
+                "must be below reel_tension_ref_min_n",
+            ));
         }
         non_negative("reel_slack_rate_m_s", self.reel_slack_rate_m_s)?;
         if self.reel_slack_rate_m_s > self.winch_max_rate_m_s {
-            return Err(err("reel_slack_rate_m_s", "must not exceed winch_max_rate_m_s"));
+            return Err(err(
+                "reel_slack_rate_m_s",
+                "must not exceed winch_max_rate_m_s",
+            ));
         }
         non_negative("check_max_s", self.check_max_s)?;
-        positive("stable_enter_omega_perp_rad_s", self.stable_enter_omega_perp_rad_s)?;
-        positive("stable_enter_anchor_angle_rad", self.stable_enter_anchor_angle_rad)?;
+        positive(
+            "stable_enter_omega_perp_rad_s",
+            self.stable_enter_omega_perp_rad_s,
+        )?;
+        positive(
+            "stable_enter_anchor_angle_rad",
+            self.stable_enter_anchor_angle_rad,
+        )?;
         non_negative("stable_hold_s", self.stable_hold_s)?;
         if self.stable_exit_omega_perp_rad_s <= self.stable_enter_omega_perp_rad_s
             || !self.stable_exit_omega_perp_rad_s.is_finite()
         {
-            return Err(err("stable_exit_omega_perp_rad_s", "must exceed stable_enter_omega_perp_rad_s"));
+            return Err(err(
+                "stable_exit_omega_perp_rad_s",
+                "must exceed stable_enter_omega_perp_rad_s",
+            ));
         }
         if self.stable_exit_anchor_angle_rad <= self.stable_enter_anchor_angle_rad
             || !self.stable_exit_anchor_angle_rad.is_finite()
         {
-            return Err(err("stable_exit_anchor_angle_rad", "must exceed stable_enter_anchor_angle_rad"));
+            return Err(err(
+                "stable_exit_anchor_angle_rad",
+                "must exceed stable_enter_anchor_angle_rad",
+            ));
         }
         non_negative("stable_exit_hold_s", self.stable_exit_hold_s)?;
         positive("slack_timeout_s", self.slack_timeout_s)?;
@@ -477,7 +535,10 @@ impl Config {
         }
         let [[a, b, c], [d, e, f], [g, h, i]] = j;
         let scale = a.abs() + e.abs() + i.abs();
-        if (b - d).abs() > 1.0e-4 * scale || (c - g).abs() > 1.0e-4 * scale || (f - h).abs() > 1.0e-4 * scale {
+        if (b - d).abs() > 1.0e-4 * scale
+            || (c - g).abs() > 1.0e-4 * scale
+            || (f - h).abs() > 1.0e-4 * scale
+        {
             return Err(err(F, "must be symmetric"));
         }
         // Sylvester: leading principal minors positive.

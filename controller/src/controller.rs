@@ -47,6 +47,8 @@ struct Memory {
     reel_cmd_m_s: f32,
     offset_cmd_u_m: f32,
     offset_cmd_v_m: f32,
+    offset_step_u_m: f32,
+    offset_step_v_m: f32,
 }
 
 /// The flight controller: estimator, offset and reel laws, pre-check, supervisor.
@@ -141,7 +143,11 @@ impl Controller {
         // ---- sensors ----------------------------------------------------------------
         let tug = inputs.tug;
         if !re.tug && tug.valid && Self::sample_time_ok(now, tug.t_us) {
-            if let (Some(q), Some(w), Some(won)) = (quat(tug.q_nb1), vec3(tug.omega_b1_rad_s), vec3(tug.omega_on_n_rad_s)) {
+            if let (Some(q), Some(w), Some(won)) = (
+                quat(tug.q_nb1),
+                vec3(tug.omega_b1_rad_s),
+                vec3(tug.omega_on_n_rad_s),
+            ) {
                 if w.norm() < 10.0 && won.norm() < 1.0 {
                     self.mem.tug = Some(TugState {
                         t_us: tug.t_us,
@@ -156,7 +162,13 @@ impl Controller {
         let tug_fresh = matches!(age_s(now, self.mem.tug_good_us), Some(a) if a <= c.tug_timeout_s);
 
         let ts = inputs.tension;
-        if !re.tension && ts.valid && ts.tension_n.is_finite() && ts.tension_n > -10.0 && ts.tension_n < 1.0e5 && Self::sample_time_ok(now, ts.t_us) {
+        if !re.tension
+            && ts.valid
+            && ts.tension_n.is_finite()
+            && ts.tension_n > -10.0
+            && ts.tension_n < 1.0e5
+            && Self::sample_time_ok(now, ts.t_us)
+        {
             self.mem.tension_good_us = Some(ts.t_us);
             self.mem.tension_n = ts.tension_n.max(0.0);
         }
@@ -166,25 +178,40 @@ impl Controller {
         };
 
         let wr = inputs.winch;
-        if !re.winch && wr.length_m.is_finite() && wr.rate_m_s.is_finite() && wr.length_m.abs() < 1.0e5 && Self::sample_time_ok(now, wr.t_us) {
+        if !re.winch
+            && wr.length_m.is_finite()
+            && wr.rate_m_s.is_finite()
+            && wr.length_m.abs() < 1.0e5
+            && Self::sample_time_ok(now, wr.t_us)
+        {
             self.mem.winch_good_us = Some(wr.t_us);
             self.mem.length_m = wr.length_m;
             self.mem.at_min_stop = wr.faults.at_min_stop;
             self.mem.at_max_stop = wr.faults.at_max_stop;
             self.mem.winch_fault = wr.faults.any_fault();
         }
-        let winch_fresh = matches!(age_s(now, self.mem.winch_good_us), Some(a) if a <= c.winch_timeout_s);
-        let length = if winch_fresh { Some(self.mem.length_m) } else { None };
+        let winch_fresh =
+            matches!(age_s(now, self.mem.winch_good_us), Some(a) if a <= c.winch_timeout_s);
+        let length = if winch_fresh {
+            Some(self.mem.length_m)
+        } else {
+            None
+        };
 
         let orr = inputs.offset;
         let travel_ok = |x: f32| x.is_finite() && x.abs() <= 2.0 * c.offset_travel_m;
-        if !re.offset && travel_ok(orr.u_m) && travel_ok(orr.v_m) && Self::sample_time_ok(now, orr.t_us) {
+        if !re.offset
+            && travel_ok(orr.u_m)
+            && travel_ok(orr.v_m)
+            && Self::sample_time_ok(now, orr.t_us)
+        {
             self.mem.offset_good_us = Some(orr.t_us);
             self.mem.offset_u_m = orr.u_m;
             self.mem.offset_v_m = orr.v_m;
             self.mem.offset_fault = orr.faults.any_fault();
         }
-        let offset_fresh = matches!(age_s(now, self.mem.offset_good_us), Some(a) if a <= c.offset_timeout_s);
+        let offset_fresh =
+            matches!(age_s(now, self.mem.offset_good_us), Some(a) if a <= c.offset_timeout_s);
         let (u_now, v_now) = if offset_fresh {
             (self.mem.offset_u_m, self.mem.offset_v_m)
         } else {
@@ -208,7 +235,12 @@ impl Controller {
             let pose = inputs.pose;
             if !got && !re.pose && pose.valid && Self::sample_time_ok(now, pose.t_us) {
                 let young = now.saturating_sub(pose.t_us) as f32 * 1.0e-6 <= 0.5;
-                if let (true, Some(q_b1b2), Some(r_b1), Some(a1)) = (young, quat(pose.q_b1b2), vec3(pose.r_b1_m), vec3(c.tug_exit_a1_b1_m)) {
+                if let (true, Some(q_b1b2), Some(r_b1), Some(a1)) = (
+                    young,
+                    quat(pose.q_b1b2),
+                    vec3(pose.r_b1_m),
+                    vec3(c.tug_exit_a1_b1_m),
+                ) {
                     let d_b1 = a1 - r_b1 - q_b1b2 * p2_b2;
                     if let Some(e_b1) = crate::math::normalize(d_b1) {
                         self.mem.e_n = Some(tg.q_nb1 * e_b1);
@@ -218,12 +250,17 @@ impl Controller {
                 }
             }
         }
-        let direction_fresh = matches!(age_s(now, self.mem.direction_good_us), Some(a) if a <= c.direction_timeout_s);
+        let direction_fresh =
+            matches!(age_s(now, self.mem.direction_good_us), Some(a) if a <= c.direction_timeout_s);
         let e_n = if direction_fresh { self.mem.e_n } else { None };
 
         // ---- estimator --------------------------------------------------------------
         let a2_len = self.offset_law.a2_b2_m.norm();
-        let extra_sigma = if tension.is_none() || e_n.is_none() { c.nominal_tension_n().max(c.tension_min_n) * a2_len } else { 0.0 };
+        let extra_sigma = if tension.is_none() || e_n.is_none() {
+            c.nominal_tension_n().max(c.tension_min_n) * a2_len
+        } else {
+            0.0
+        };
         let torque_model = TorqueModel {
             tension_n: tension.unwrap_or(0.0),
             e_n,
@@ -257,8 +294,14 @@ impl Controller {
         let q_nb2 = self.estimator.q_nb2();
         let omega_b2 = self.estimator.omega_b2_rad_s();
         let est_ok = self.estimator.is_initialised();
-        let omega_on_n = tug_state.map(|t| t.omega_on_n_rad_s).unwrap_or_else(Vector3::zeros);
-        let omega_rel_b2 = if est_ok { omega_b2 - q_nb2.inverse_transform_vector(&omega_on_n) } else { Vector3::zeros() };
+        let omega_on_n = tug_state
+            .map(|t| t.omega_on_n_rad_s)
+            .unwrap_or_else(Vector3::zeros);
+        let omega_rel_b2 = if est_ok {
+            omega_b2 - q_nb2.inverse_transform_vector(&omega_on_n)
+        } else {
+            Vector3::zeros()
+        };
         let e_b2 = match (est_ok, e_n) {
             (true, Some(e)) => Some(q_nb2.inverse_transform_vector(&e)),
             _ => None,
@@ -266,7 +309,11 @@ impl Controller {
         let (omega_perp, omega_par, anchor_angle) = match e_b2 {
             Some(e) => {
                 let par = omega_rel_b2.dot(&e);
-                ((omega_rel_b2 - e * par).norm(), par, angle_between(&p2_b2, &e))
+                (
+                    (omega_rel_b2 - e * par).norm(),
+                    par,
+                    angle_between(&p2_b2, &e),
+                )
             }
             None => (0.0, 0.0, 0.0),
         };
@@ -293,41 +340,85 @@ impl Controller {
         };
         let mode = self.supervisor.update(&health, &measures);
         if self.supervisor.precheck_due() {
-            let t_sustained = if c.nominal_tension_n() > c.tension_min_n { c.nominal_tension_n() } else { tension.unwrap_or(0.0) };
-            self.precheck = precheck(&c, omega_rel_b2, e_b2.unwrap_or_else(Vector3::x), t_sustained, c.precheck_budget_s);
+            let t_sustained = if c.nominal_tension_n() > c.tension_min_n {
+                c.nominal_tension_n()
+            } else {
+                tension.unwrap_or(0.0)
+            };
+            self.precheck = precheck(
+                &c,
+                omega_rel_b2,
+                e_b2.unwrap_or_else(Vector3::x),
+                t_sustained,
+                c.precheck_budget_s,
+            );
         }
 
         // ---- laws -------------------------------------------------------------------
         let prev_off = (self.mem.offset_cmd_u_m, self.mem.offset_cmd_v_m);
         let mut terms = crate::reel_law::ReelTerms::default();
         let mut tau_d = Vector3::zeros();
-        let (reel_target, off_cmd) = match mode {
+        let active = matches!(mode, Mode::Detumble | Mode::Stable);
+        let mut dtm = 0.0;
+        let off_target = match (active, e_b2, tension) {
+            (true, Some(e), Some(t)) => {
+                dtm = self.reel_law.modulation_n(&omega_rel_b2, &p2_b2, &e);
+                let (off, td) = self.offset_law.target(&omega_rel_b2, &e, t);
+                tau_d = td;
+                off
+            }
+            _ => (0.0, 0.0),
+        };
+        let prev_step = (self.mem.offset_step_u_m, self.mem.offset_step_v_m);
+        let off_cmd = self
+            .offset_law
+            .limit_smooth(prev_off, prev_step, off_target);
+        self.mem.offset_step_u_m = off_cmd.0 - prev_off.0;
+        self.mem.offset_step_v_m = off_cmd.1 - prev_off.1;
+        // Span rate the anchor motion causes (debris rotation plus the offset stage over the
+        // next tick, servo model from the readback): the anchor moving toward the tug
+        // shortens the span, and the stiff tether would turn that into a tension swing.
+        let ff_ok = matches!(mode, Mode::Check | Mode::Detumble | Mode::Stable)
+            && self.estimator.is_converged();
+        let feedforward = match e_b2 {
+            Some(e) if ff_ok => {
+                let rate = |cmd: f32, now: f32| {
+                    ((cmd - now) / c.offset_time_constant_s)
+                        .clamp(-c.offset_max_rate_m_s, c.offset_max_rate_m_s)
+                };
+                let v_stage = if c.offset_enabled {
+                    self.offset_law.axis_u_b2 * rate(off_cmd.0, u_now)
+                        + self.offset_law.axis_v_b2 * rate(off_cmd.1, v_now)
+                } else {
+                    Vector3::zeros()
+                };
+                let v_anchor = omega_rel_b2.cross(&p2_b2) + v_stage;
+                -e.dot(&v_anchor)
+            }
+            _ => 0.0,
+        };
+        let reel_target = match mode {
             Mode::Standby => {
                 self.reel_law.reset();
-                (0.0, self.offset_law.limit(prev_off, (0.0, 0.0)))
+                0.0
             }
             Mode::Safe => {
                 self.reel_law.reset();
-                (self.reel_law.safe_rate(tension), self.offset_law.limit(prev_off, (0.0, 0.0)))
+                self.reel_law.safe_rate(tension)
             }
             Mode::Check => {
-                let (r, t) = self.reel_law.desired_rate(tension, length, 0.0);
+                let (r, t) = self
+                    .reel_law
+                    .desired_rate(tension, length, 0.0, feedforward);
                 terms = t;
-                (r, self.offset_law.limit(prev_off, (0.0, 0.0)))
+                r
             }
             Mode::Detumble | Mode::Stable => {
-                let (dtm, off) = match (e_b2, tension) {
-                    (Some(e), Some(t)) => {
-                        let dtm = self.reel_law.modulation_n(&omega_rel_b2, &p2_b2, &e);
-                        let (off, td) = self.offset_law.command(prev_off, &omega_rel_b2, &e, t);
-                        tau_d = td;
-                        (dtm, off)
-                    }
-                    _ => (0.0, self.offset_law.limit(prev_off, (0.0, 0.0))),
-                };
-                let (r, t) = self.reel_law.desired_rate(tension, length, dtm);
+                let (r, t) = self
+                    .reel_law
+                    .desired_rate(tension, length, dtm, feedforward);
                 terms = t;
-                (r, off)
+                r
             }
         };
         let reel_cmd = self.reel_law.limit(
@@ -337,16 +428,18 @@ impl Controller {
             winch_fresh && self.mem.at_min_stop,
             winch_fresh && self.mem.at_max_stop,
         );
-        let off_cmd = self.offset_law.limit(prev_off, off_cmd);
         self.mem.reel_cmd_m_s = reel_cmd;
         self.mem.offset_cmd_u_m = off_cmd.0;
         self.mem.offset_cmd_v_m = off_cmd.1;
 
         // ---- telemetry --------------------------------------------------------------
         let e_tel = e_b2.unwrap_or_else(Vector3::zeros);
-        let tau_off = self
-            .offset_law
-            .offset_torque_b2_n_m(tension.unwrap_or(0.0), &e_tel, off_cmd.0, off_cmd.1);
+        let tau_off = self.offset_law.offset_torque_b2_n_m(
+            tension.unwrap_or(0.0),
+            &e_tel,
+            off_cmd.0,
+            off_cmd.1,
+        );
         let telemetry = Telemetry {
             t_s: now.saturating_sub(self.mem.first_us) as f32 * 1.0e-6,
             mode_time_s: self.supervisor.mode_time_s(),

@@ -219,7 +219,11 @@ impl Estimator {
             return;
         }
         let tm = TorqueModel {
-            tension_n: if tm.tension_n.is_finite() { tm.tension_n.clamp(0.0, 1.0e4) } else { 0.0 },
+            tension_n: if tm.tension_n.is_finite() {
+                tm.tension_n.clamp(0.0, 1.0e4)
+            } else {
+                0.0
+            },
             ..*tm
         };
         // Nominal state: RK4 on (q, ω), torque re-evaluated with the propagating attitude so
@@ -250,7 +254,8 @@ impl Estimator {
         let jw = self.inertia_b2 * w0;
         let mut f = Mat6::zeros();
         f.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&w0)));
-        f.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+        f.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&Matrix3::identity());
         let tau0 = self.torque_b2(&self.q_nb2, &tm);
         if let Some(e_n) = tm.e_n {
             let e_b2 = self.q_nb2.inverse_transform_vector(&e_n);
@@ -264,15 +269,19 @@ impl Estimator {
 
         let model_torque = w0.cross(&jw).norm() + tau0.norm();
         let eps = self.inertia_uncertainty * model_torque;
-        let extra = if tm.extra_sigma_n_m.is_finite() { tm.extra_sigma_n_m.clamp(0.0, 1.0e3) } else { 1.0e3 };
+        let extra = if tm.extra_sigma_n_m.is_finite() {
+            tm.extra_sigma_n_m.clamp(0.0, 1.0e3)
+        } else {
+            1.0e3
+        };
         let torque_var = self.torque_psd + eps * eps + extra * extra;
         let mut q_mat = Mat6::zeros();
         q_mat
             .fixed_view_mut::<3, 3>(0, 0)
             .copy_from(&(Matrix3::identity() * (self.attitude_psd * dt)));
-        q_mat
-            .fixed_view_mut::<3, 3>(3, 3)
-            .copy_from(&(self.inertia_inv_b2 * self.inertia_inv_b2.transpose() * (torque_var * dt)));
+        q_mat.fixed_view_mut::<3, 3>(3, 3).copy_from(
+            &(self.inertia_inv_b2 * self.inertia_inv_b2.transpose() * (torque_var * dt)),
+        );
         let p = phi * self.p * phi.transpose() + q_mat;
         self.q_nb2 = q_new;
         self.omega_b2_rad_s = w_new;
@@ -283,16 +292,27 @@ impl Estimator {
     /// Process a new pose sample: `q_nb2_meas` taken `lag_s` before the current state time.
     ///
     /// `t_pose_us` is the sample time (used for the initialisation finite difference).
-    pub fn update_pose(&mut self, q_nb2_meas: UnitQuaternion<f32>, t_pose_us: u64, lag_s: f32) -> PoseOutcome {
-        let lag = if lag_s.is_finite() { lag_s.clamp(0.0, 1.0) } else { 0.0 };
+    pub fn update_pose(
+        &mut self,
+        q_nb2_meas: UnitQuaternion<f32>,
+        t_pose_us: u64,
+        lag_s: f32,
+    ) -> PoseOutcome {
+        let lag = if lag_s.is_finite() {
+            lag_s.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         if !self.initialised {
             return self.try_initialise(q_nb2_meas, t_pose_us, lag);
         }
         let q_pred = self.q_nb2 * exp_map(-self.omega_b2_rad_s * lag);
         let r = rotation_vector(&(q_pred.inverse() * q_nb2_meas));
         let mut h = Mat3x6::zeros();
-        h.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
-        h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(Matrix3::identity() * -lag));
+        h.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        h.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(Matrix3::identity() * -lag));
         let r_mat = Matrix3::identity() * self.meas_var_rad2;
         let s = h * self.p * h.transpose() + r_mat;
         let Some(s_inv) = s.try_inverse() else {
@@ -340,13 +360,17 @@ impl Estimator {
             self.pending = Some((q_meas, t_us));
             return PoseOutcome::Initialising;
         };
-        let dt = if t_us > t1 { (t_us - t1) as f32 * 1.0e-6 } else { 0.0 };
+        let dt = if t_us > t1 {
+            (t_us - t1) as f32 * 1.0e-6
+        } else {
+            0.0
+        };
         if !(0.02..=2.0).contains(&dt) {
             self.pending = Some((q_meas, t_us));
             return PoseOutcome::Initialising;
         }
         let omega = rotation_vector(&(q1.inverse() * q_meas)) / dt;
-        if !(omega.norm() <= self.max_rate_rad_s) {
+        if omega.norm().is_nan() || omega.norm() > self.max_rate_rad_s {
             // Implausible pair (an outlier in it): keep the newer sample as the first.
             self.pending = Some((q_meas, t_us));
             return PoseOutcome::Initialising;
@@ -354,12 +378,17 @@ impl Estimator {
         let var = self.meas_var_rad2;
         // ω = (θ2 − θ1)/dt: var(ω) = 2σ²/dt², cov(θ2, ω) = σ²/dt; then move to `now`.
         let mut p = Mat6::zeros();
-        p.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * var));
-        p.fixed_view_mut::<3, 3>(0, 3).copy_from(&(Matrix3::identity() * (var / dt)));
-        p.fixed_view_mut::<3, 3>(3, 0).copy_from(&(Matrix3::identity() * (var / dt)));
-        p.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * (2.0 * var / (dt * dt))));
+        p.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * var));
+        p.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(Matrix3::identity() * (var / dt)));
+        p.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(Matrix3::identity() * (var / dt)));
+        p.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * (2.0 * var / (dt * dt))));
         let mut phi = Mat6::identity();
-        phi.fixed_view_mut::<3, 3>(0, 3).copy_from(&(Matrix3::identity() * lag));
+        phi.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(Matrix3::identity() * lag));
         self.p = bound_covariance(&(phi * p * phi.transpose()));
         self.q_nb2 = q_meas * exp_map(omega * lag);
         self.omega_b2_rad_s = omega;

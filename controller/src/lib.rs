@@ -10,7 +10,12 @@
 //! `docs/precheck.md`.
 #![no_std]
 #![deny(missing_docs, unsafe_code)]
-#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
 
 pub mod config;
 mod controller;
@@ -29,6 +34,6 @@ pub use estimator::{Estimator, PoseOutcome, TorqueModel};
 pub use offset_law::OffsetLaw;
 pub use precheck::{precheck, PrecheckReport, NEVER_S};
 pub use reel_law::{ReelLaw, ReelTerms};
-pub use runner::{Devices, Runner, WriteErrors};
+pub use runner::{Devices, Parts, Runner, WriteErrors};
 pub use supervisor::{Health, Measures, Supervisor};
 pub use types::{FaultFlags, Inputs, Mode, Outputs, ReadErrors, Telemetry};

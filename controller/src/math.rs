@@ -79,11 +79,21 @@ pub(crate) fn exp_map(phi: Vector3<f32>) -> UnitQuaternion<f32> {
         return UnitQuaternion::identity();
     }
     if angle < 1.0e-7 {
-        return UnitQuaternion::from_quaternion(Quaternion::new(1.0, 0.5 * phi.x, 0.5 * phi.y, 0.5 * phi.z));
+        return UnitQuaternion::from_quaternion(Quaternion::new(
+            1.0,
+            0.5 * phi.x,
+            0.5 * phi.y,
+            0.5 * phi.z,
+        ));
     }
     let h = 0.5 * angle;
     let s = libm::sinf(h) / angle;
-    UnitQuaternion::from_quaternion(Quaternion::new(libm::cosf(h), s * phi.x, s * phi.y, s * phi.z))
+    UnitQuaternion::from_quaternion(Quaternion::new(
+        libm::cosf(h),
+        s * phi.x,
+        s * phi.y,
+        s * phi.z,
+    ))
 }
 
 /// Skew-symmetric cross-product matrix `[v]×`.

@@ -24,6 +24,8 @@ pub struct OffsetLaw {
     pub travel_m: f32,
     /// [m] largest command change per tick (`v_off · tick`)
     pub step_m: f32,
+    /// [m] largest change of the per-tick step per tick (`a_off · tick²`)
+    pub step_change_m: f32,
     /// [N·m·s] damping gain
     pub damping_gain_n_m_s: f32,
     /// [N·m] alignment gain
@@ -45,6 +47,7 @@ impl OffsetLaw {
             a2_b2_m: vec3(config.anchor_a2_b2_m).unwrap_or_else(Vector3::x),
             travel_m: config.offset_travel_m,
             step_m: config.offset_max_rate_m_s * config.tick_s,
+            step_change_m: config.offset_max_accel_m_s2 * config.tick_s * config.tick_s,
             damping_gain_n_m_s: config.offset_damping_gain_n_m_s,
             align_gain_n_m: config.offset_align_gain_n_m,
             torque_limit_n_m: config.offset_torque_limit_n_m,
@@ -59,12 +62,22 @@ impl OffsetLaw {
     }
 
     /// [N·m] torque the offset `(u, v)` adds at tension `T` and direction `e_b2`, in `B2`.
-    pub fn offset_torque_b2_n_m(&self, tension_n: f32, e_b2: &Vector3<f32>, u_m: f32, v_m: f32) -> Vector3<f32> {
+    pub fn offset_torque_b2_n_m(
+        &self,
+        tension_n: f32,
+        e_b2: &Vector3<f32>,
+        u_m: f32,
+        v_m: f32,
+    ) -> Vector3<f32> {
         (self.axis_u_b2 * u_m + self.axis_v_b2 * v_m).cross(e_b2) * tension_n
     }
 
     /// [N·m] desired torque `τ_d ⟂ e`: damping of the perpendicular rate, optional alignment.
-    pub fn desired_torque_b2_n_m(&self, omega_rel_b2_rad_s: &Vector3<f32>, e_b2: &Vector3<f32>) -> Vector3<f32> {
+    pub fn desired_torque_b2_n_m(
+        &self,
+        omega_rel_b2_rad_s: &Vector3<f32>,
+        e_b2: &Vector3<f32>,
+    ) -> Vector3<f32> {
         let Some(e) = normalize(*e_b2) else {
             return Vector3::zeros();
         };
@@ -81,8 +94,17 @@ impl OffsetLaw {
     }
 
     /// [m] unconstrained regularised least-squares offset realising `tau_d` (before limits).
-    pub fn solve(&self, tau_d_b2_n_m: &Vector3<f32>, e_b2: &Vector3<f32>, tension_n: f32) -> (f32, f32) {
-        let t = if tension_n.is_finite() { tension_n.max(0.0) } else { 0.0 };
+    pub fn solve(
+        &self,
+        tau_d_b2_n_m: &Vector3<f32>,
+        e_b2: &Vector3<f32>,
+        tension_n: f32,
+    ) -> (f32, f32) {
+        let t = if tension_n.is_finite() {
+            tension_n.max(0.0)
+        } else {
+            0.0
+        };
         let Some(e) = normalize(*e_b2) else {
             return (0.0, 0.0);
         };
@@ -112,11 +134,58 @@ impl OffsetLaw {
     /// [m] clamp `target` to the travel and rate-limit it against `prev` (both axes).
     pub fn limit(&self, prev: (f32, f32), target: (f32, f32)) -> (f32, f32) {
         let lim = |p: f32, t: f32| {
-            let p = if p.is_finite() { p.clamp(-self.travel_m, self.travel_m) } else { 0.0 };
-            let t = if t.is_finite() { t.clamp(-self.travel_m, self.travel_m) } else { p };
+            let p = if p.is_finite() {
+                p.clamp(-self.travel_m, self.travel_m)
+            } else {
+                0.0
+            };
+            let t = if t.is_finite() {
+                t.clamp(-self.travel_m, self.travel_m)
+            } else {
+                p
+            };
             slew(p, t, self.step_m).clamp(-self.travel_m, self.travel_m)
         };
         (lim(prev.0, target.0), lim(prev.1, target.1))
+    }
+
+    /// [m] like [`OffsetLaw::limit`], and also acceleration-limited: `prev_step` is the
+    /// previous tick's command change. The step toward the target is the largest that can
+    /// still brake within the remaining distance.
+    pub fn limit_smooth(
+        &self,
+        prev: (f32, f32),
+        prev_step: (f32, f32),
+        target: (f32, f32),
+    ) -> (f32, f32) {
+        let a = self.step_change_m;
+        let lim = |p: f32, ps: f32, t: f32| {
+            let p = if p.is_finite() {
+                p.clamp(-self.travel_m, self.travel_m)
+            } else {
+                0.0
+            };
+            let ps = if ps.is_finite() {
+                ps.clamp(-self.step_m, self.step_m)
+            } else {
+                0.0
+            };
+            let t = if t.is_finite() {
+                t.clamp(-self.travel_m, self.travel_m)
+            } else {
+                p
+            };
+            let d = t - p;
+            // Braking curve in per-tick units: step² ≤ 2·a·|d|.
+            let brake = libm::sqrtf(2.0 * a * d.abs());
+            let want = d.signum() * brake.min(d.abs()).min(self.step_m);
+            let step = want.clamp(ps - a, ps + a).clamp(-self.step_m, self.step_m);
+            (p + step).clamp(-self.travel_m, self.travel_m)
+        };
+        (
+            lim(prev.0, prev_step.0, target.0),
+            lim(prev.1, prev_step.1, target.1),
+        )
     }
 
     /// [m] the command for this tick: desired torque → least squares → limits.
@@ -129,11 +198,21 @@ impl OffsetLaw {
         e_b2: &Vector3<f32>,
         tension_n: f32,
     ) -> ((f32, f32), Vector3<f32>) {
+        let (target, tau_d) = self.target(omega_rel_b2_rad_s, e_b2, tension_n);
+        (self.limit(prev, target), tau_d)
+    }
+
+    /// [m] the unlimited target offset and the desired torque (zero when disabled).
+    pub fn target(
+        &self,
+        omega_rel_b2_rad_s: &Vector3<f32>,
+        e_b2: &Vector3<f32>,
+        tension_n: f32,
+    ) -> ((f32, f32), Vector3<f32>) {
         if !self.enabled {
-            return (self.limit(prev, (0.0, 0.0)), Vector3::zeros());
+            return ((0.0, 0.0), Vector3::zeros());
         }
         let tau_d = self.desired_torque_b2_n_m(omega_rel_b2_rad_s, e_b2);
-        let target = self.solve(&tau_d, e_b2, tension_n);
-        (self.limit(prev, target), tau_d)
+        (self.solve(&tau_d, e_b2, tension_n), tau_d)
     }
 }

@@ -82,7 +82,10 @@ pub fn precheck(
         time_to_stabilize_s: NEVER_S,
         ..PrecheckReport::default()
     };
-    let (Some(e), true) = (normalize(e_b2), omega_rel_b2_rad_s.iter().all(|x| x.is_finite())) else {
+    let (Some(e), true) = (
+        normalize(e_b2),
+        omega_rel_b2_rad_s.iter().all(|x| x.is_finite()),
+    ) else {
         return rep;
     };
     let j = inertia(config);
@@ -91,7 +94,11 @@ pub fn precheck(
     let m_v = vec3(config.offset_axis_v_b2).unwrap_or_else(Vector3::zeros);
     let a2_len = a2.norm();
     let t_n = config.nominal_tension_n();
-    let t = if tension_n.is_finite() && tension_n > 0.0 { tension_n } else { t_n };
+    let t = if tension_n.is_finite() && tension_n > 0.0 {
+        tension_n
+    } else {
+        t_n
+    };
     let t = t.clamp(0.0, config.tension_working_limit_n);
     rep.tension_used_n = t;
 
@@ -104,7 +111,11 @@ pub fn precheck(
 
     // Residual axial spin: tether torques are ⟂ e, so L·e survives the detumble.
     let j_par = e.dot(&(j * e));
-    rep.residual_axial_spin_rad_s = if j_par > 0.0 { e.dot(&(j * w)) / j_par } else { w_par };
+    rep.residual_axial_spin_rad_s = if j_par > 0.0 {
+        e.dot(&(j * w)) / j_par
+    } else {
+        w_par
+    };
 
     // Per-axis authority. Offset channel: τ = T (M2 δ) × e, |δ_j| ≤ δ_max.
     let dmax = config.offset_travel_m;
@@ -119,11 +130,20 @@ pub fn precheck(
     let diag = [j.m11, j.m22, j.m33];
     let mut alpha = [0.0_f32; 3];
     let mut alpha_wl = [0.0_f32; 3];
-    for (k, (a_out, (a_wl, jk))) in alpha.iter_mut().zip(alpha_wl.iter_mut().zip(diag.iter())).enumerate() {
-        let lever = dmax * (cu.get(k).copied().unwrap_or(0.0).abs() + cv.get(k).copied().unwrap_or(0.0).abs());
+    for (k, (a_out, (a_wl, jk))) in alpha
+        .iter_mut()
+        .zip(alpha_wl.iter_mut().zip(diag.iter()))
+        .enumerate()
+    {
+        let lever = dmax
+            * (cu.get(k).copied().unwrap_or(0.0).abs() + cv.get(k).copied().unwrap_or(0.0).abs());
         let reel = dt_up.max(dt_dn) * ae.get(k).copied().unwrap_or(0.0).abs();
         if *jk > 0.0 {
-            *a_out = if config.offset_enabled { t * lever / jk } else { reel / jk };
+            *a_out = if config.offset_enabled {
+                t * lever / jk
+            } else {
+                reel / jk
+            };
             *a_wl = config.tension_working_limit_n * dmax / jk;
         }
     }
@@ -140,7 +160,9 @@ pub fn precheck(
         },
     };
     let j_perp_max = {
-        let b1 = normalize(cu).or_else(|| normalize(e.cross(&Vector3::x()))).unwrap_or_else(Vector3::y);
+        let b1 = normalize(cu)
+            .or_else(|| normalize(e.cross(&Vector3::x())))
+            .unwrap_or_else(Vector3::y);
         let b1 = normalize(b1 - e * b1.dot(&e)).unwrap_or_else(Vector3::y);
         let b2 = e.cross(&b1);
         // Largest eigenvalue of the 2×2 perpendicular block.
@@ -158,8 +180,16 @@ pub fn precheck(
 
     // Servo ramp: the torque builds up over δ_max / v_off (plus the servo lag).
     let t_ramp = dmax / config.offset_max_rate_m_s + config.offset_time_constant_s;
-    let tau_off = if config.offset_enabled { (t * dmax).min(config.offset_torque_limit_n_m) } else { 0.0 };
-    rep.damping_torque_n_m = if config.offset_enabled { tau_off } else { dt_up.max(dt_dn) * a2_len };
+    let tau_off = if config.offset_enabled {
+        (t * dmax).min(config.offset_torque_limit_n_m)
+    } else {
+        0.0
+    };
+    rep.damping_torque_n_m = if config.offset_enabled {
+        tau_off
+    } else {
+        dt_up.max(dt_dn) * a2_len
+    };
 
     // Capture: first swing from θ0 toward π. Offset work ∫τ|cos θ|dθ ≤ 2τ, minus the half
     // torque lost while ramping; reel work η·2|a2|ΔT_up with η = 1/4 (tension tracking
@@ -181,7 +211,11 @@ pub fn precheck(
         .min(omega_n * config.stable_enter_anchor_angle_rad);
     let time = if config.offset_enabled && tau_off > 0.0 {
         let kd = config.offset_damping_gain_n_m_s;
-        let omega_sat = if kd > 0.0 { tau_off / kd } else { f32::INFINITY };
+        let omega_sat = if kd > 0.0 {
+            tau_off / kd
+        } else {
+            f32::INFINITY
+        };
         // Saturated (bang-bang) phase: dω_a/dt = −(2/π) τ/J for a planar swing.
         let t_sat = if omega_a0 > omega_sat {
             core::f32::consts::FRAC_PI_2 * j_perp_max * (omega_a0 - omega_sat) / tau_off
@@ -189,7 +223,11 @@ pub fn precheck(
             0.0
         };
         // Linear phase: slowest root of J s² + K_d s + K.
-        let zeta = if k_pend > 0.0 { kd / (2.0 * libm::sqrtf(k_pend * j_perp_max)) } else { 0.0 };
+        let zeta = if k_pend > 0.0 {
+            kd / (2.0 * libm::sqrtf(k_pend * j_perp_max))
+        } else {
+            0.0
+        };
         let sigma = if zeta <= 1.0 {
             zeta * omega_n
         } else {
@@ -207,18 +245,31 @@ pub fn precheck(
     } else {
         // Reel only: dθ_a/dt = −η k_E |a2|² θ_a³ / (8J), η = 1/2 (tension tracking).
         let k_eff = 0.5 * config.reel_energy_gain_n_s_m;
-        let theta_a0 = if omega_n > 0.0 { (omega_a0 / omega_n).min(1.0) } else { 0.0 };
-        let theta_thr = if omega_n > 0.0 { omega_thr / omega_n } else { 0.0 };
+        let theta_a0 = if omega_n > 0.0 {
+            (omega_a0 / omega_n).min(1.0)
+        } else {
+            0.0
+        };
+        let theta_thr = if omega_n > 0.0 {
+            omega_thr / omega_n
+        } else {
+            0.0
+        };
         if theta_a0 <= theta_thr {
             config.stable_hold_s
         } else if k_eff > 0.0 && theta_thr > 0.0 && a2_len > 0.0 {
-            (1.0 / (theta_thr * theta_thr) - 1.0 / (theta_a0 * theta_a0)) * 4.0 * j_perp_max / (k_eff * a2_len * a2_len)
+            (1.0 / (theta_thr * theta_thr) - 1.0 / (theta_a0 * theta_a0)) * 4.0 * j_perp_max
+                / (k_eff * a2_len * a2_len)
                 + config.stable_hold_s
         } else {
             NEVER_S
         }
     };
-    rep.time_to_stabilize_s = if time.is_finite() { time.min(NEVER_S) } else { NEVER_S };
+    rep.time_to_stabilize_s = if time.is_finite() {
+        time.min(NEVER_S)
+    } else {
+        NEVER_S
+    };
     rep.stabilizable_within_budget = budget_s.is_finite() && rep.time_to_stabilize_s <= budget_s;
     rep
 }

@@ -25,6 +25,7 @@ pub struct ReelLaw {
     energy_gain_n_s_m: f32,
     ref_min_n: f32,
     ref_max_n: f32,
+    ref_rate_n_s: f32,
     nominal_tension_n: f32,
     base_tc_s: f32,
     length_hold_per_s: f32,
@@ -47,6 +48,7 @@ struct ReelState {
     tension_filt_n: f32,
     integral_n_s: f32,
     base_tension_n: f32,
+    tension_ref_n: f32,
     length_ref_m: f32,
 }
 
@@ -77,6 +79,7 @@ impl ReelLaw {
             energy_gain_n_s_m: config.reel_energy_gain_n_s_m,
             ref_min_n: config.reel_tension_ref_min_n,
             ref_max_n: config.reel_tension_ref_max_n,
+            ref_rate_n_s: config.reel_tension_ref_rate_n_s,
             nominal_tension_n: config.nominal_tension_n(),
             base_tc_s: config.reel_base_tension_time_constant_s,
             length_hold_per_s: config.reel_length_hold_gain_per_s,
@@ -128,7 +131,12 @@ impl ReelLaw {
     }
 
     /// [N] unclamped tension modulation `ΔT = −k_E ω_rel·(p2 × e)`.
-    pub fn modulation_n(&self, omega_rel_b2_rad_s: &Vector3<f32>, p2_b2_m: &Vector3<f32>, e_b2: &Vector3<f32>) -> f32 {
+    pub fn modulation_n(
+        &self,
+        omega_rel_b2_rad_s: &Vector3<f32>,
+        p2_b2_m: &Vector3<f32>,
+        e_b2: &Vector3<f32>,
+    ) -> f32 {
         let dt = -self.energy_gain_n_s_m * omega_rel_b2_rad_s.dot(&p2_b2_m.cross(e_b2));
         if dt.is_finite() {
             dt
@@ -141,7 +149,16 @@ impl ReelLaw {
     ///
     /// `tension_n` None (unusable) holds zero and freezes the loop. `modulation_n` is the
     /// requested `ΔT` (0 in Check).
-    pub fn desired_rate(&mut self, tension_n: Option<f32>, length_m: Option<f32>, modulation_n: f32) -> (f32, ReelTerms) {
+    /// `feedforward_m_s` is the predicted span rate the controller itself causes (the
+    /// offset stage moving the anchor along the tether); the reel follows it so the stiff
+    /// tether does not turn it into a tension step.
+    pub fn desired_rate(
+        &mut self,
+        tension_n: Option<f32>,
+        length_m: Option<f32>,
+        modulation_n: f32,
+        feedforward_m_s: f32,
+    ) -> (f32, ReelTerms) {
         let dt = self.tick_s;
         let Some(t_meas) = tension_n.filter(|t| t.is_finite()) else {
             return (0.0, self.terms(0.0, 0.0, 0.0));
@@ -149,11 +166,13 @@ impl ReelLaw {
         let t_meas = t_meas.clamp(0.0, 1.0e4);
         let length = length_m.filter(|l| l.is_finite());
         if !self.state.primed {
+            let base = self.nominal_tension_n.clamp(self.ref_min_n, self.ref_max_n);
             self.state = ReelState {
                 primed: true,
                 tension_filt_n: t_meas,
                 integral_n_s: 0.0,
-                base_tension_n: self.nominal_tension_n.clamp(self.ref_min_n, self.ref_max_n),
+                base_tension_n: base,
+                tension_ref_n: base,
                 length_ref_m: length.unwrap_or(0.5 * (self.min_length_m + self.max_length_m)),
             };
         }
@@ -165,8 +184,15 @@ impl ReelLaw {
         // integrator sees only the modulation and does not wind the tether onto a stop.
         s.base_tension_n += dt / (self.base_tc_s + dt) * (tf - s.base_tension_n);
         s.base_tension_n = s.base_tension_n.clamp(self.ref_min_n, self.ref_max_n);
-        let dtm = if modulation_n.is_finite() { modulation_n } else { 0.0 };
-        let t_ref = (s.base_tension_n + dtm).clamp(self.ref_min_n, self.ref_max_n);
+        let dtm = if modulation_n.is_finite() {
+            modulation_n
+        } else {
+            0.0
+        };
+        let t_target = (s.base_tension_n + dtm).clamp(self.ref_min_n, self.ref_max_n);
+        let t_ref = slew(s.tension_ref_n, t_target, self.ref_rate_n_s * dt)
+            .clamp(self.ref_min_n, self.ref_max_n);
+        s.tension_ref_n = t_ref;
         let dtm = t_ref - s.base_tension_n;
         let err = tf - t_ref;
 
@@ -180,7 +206,11 @@ impl ReelLaw {
                 0.0
             }
         };
-        let ki = if self.reduced_mass_kg > 0.0 { self.beta / self.reduced_mass_kg } else { 0.0 };
+        let ki = if self.reduced_mass_kg > 0.0 {
+            self.beta / self.reduced_mass_kg
+        } else {
+            0.0
+        };
         let slack = tf < self.slack_n;
         let overload = tf > self.overload_n;
         if !slack && !overload {
@@ -194,7 +224,13 @@ impl ReelLaw {
         if !s.integral_n_s.is_finite() {
             s.integral_n_s = 0.0;
         }
-        let mut rate = kp * err + ki * s.integral_n_s - self.length_hold_per_s * (l_now - s.length_ref_m);
+        let ff = if feedforward_m_s.is_finite() {
+            feedforward_m_s.clamp(-self.max_rate_m_s, self.max_rate_m_s)
+        } else {
+            0.0
+        };
+        let mut rate =
+            kp * err + ki * s.integral_n_s - self.length_hold_per_s * (l_now - s.length_ref_m) + ff;
         if overload {
             // Shed load: pay out, harder the closer to the working limit.
             rate = rate.max(0.0) + self.overload_gain * (tf - self.overload_n);
@@ -218,7 +254,9 @@ impl ReelLaw {
     /// [m/s] rate in Safe: zero, except paying out to shed an overload.
     pub fn safe_rate(&self, tension_n: Option<f32>) -> f32 {
         match tension_n {
-            Some(t) if t.is_finite() && t > self.overload_n => (self.overload_gain * (t - self.overload_n)).min(self.max_rate_m_s),
+            Some(t) if t.is_finite() && t > self.overload_n => {
+                (self.overload_gain * (t - self.overload_n)).min(self.max_rate_m_s)
+            }
             _ => 0.0,
         }
     }
@@ -227,10 +265,25 @@ impl ReelLaw {
     ///
     /// Inside the stop margin the command never points toward the stop; that rule
     /// outranks the acceleration limit (the drive ramps a step anyway).
-    pub fn limit(&self, prev_m_s: f32, target_m_s: f32, length_m: Option<f32>, at_min_stop: bool, at_max_stop: bool) -> f32 {
+    pub fn limit(
+        &self,
+        prev_m_s: f32,
+        target_m_s: f32,
+        length_m: Option<f32>,
+        at_min_stop: bool,
+        at_max_stop: bool,
+    ) -> f32 {
         let vmax = self.max_rate_m_s;
-        let prev = if prev_m_s.is_finite() { prev_m_s.clamp(-vmax, vmax) } else { 0.0 };
-        let mut t = if target_m_s.is_finite() { target_m_s.clamp(-vmax, vmax) } else { 0.0 };
+        let prev = if prev_m_s.is_finite() {
+            prev_m_s.clamp(-vmax, vmax)
+        } else {
+            0.0
+        };
+        let mut t = if target_m_s.is_finite() {
+            target_m_s.clamp(-vmax, vmax)
+        } else {
+            0.0
+        };
         let length = length_m.filter(|l| l.is_finite());
         // Braking envelope: with 80 % of the acceleration the drum stops before the margin.
         let a_brake = 0.8 * self.max_accel_m_s2;

@@ -3,7 +3,10 @@
 
 use crate::controller::Controller;
 use crate::types::{Inputs, Outputs, ReadErrors};
-use tst_hal::{Clock, OffsetActuator, RelativePoseSensor, TensionSensor, TetherDirectionSensor, TugAttitudeSensor, Winch};
+use tst_hal::{
+    Clock, OffsetActuator, RelativePoseSensor, TensionSensor, TetherDirectionSensor,
+    TugAttitudeSensor, Winch,
+};
 
 /// The devices the controller talks to.
 #[derive(Debug)]
@@ -23,6 +26,9 @@ pub struct Devices<C, A, P, T, D, W, O> {
     /// Offset actuator.
     pub offset: O,
 }
+
+/// Devices and controller handed back by [`Runner::destroy`].
+pub type Parts<C, A, P, T, D, W, O> = (Devices<C, A, P, T, D, W, O>, Controller);
 
 /// Command writes that failed on the last tick.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -157,12 +163,12 @@ where
     }
 
     /// Give the devices and the controller back.
-    pub fn destroy(self) -> (Devices<C, A, P, T, D, W, O>, Controller) {
+    pub fn destroy(self) -> Parts<C, A, P, T, D, W, O> {
         (self.devices, self.controller)
     }
 
     /// Same as [`Runner::destroy`].
-    pub fn into_parts(self) -> (Devices<C, A, P, T, D, W, O>, Controller) {
+    pub fn into_parts(self) -> Parts<C, A, P, T, D, W, O> {
         self.destroy()
     }
 }

@@ -117,7 +117,7 @@ impl Supervisor {
 
     fn stale(&self, age: Option<f32>, timeout_s: f32) -> bool {
         match age {
-            Some(a) => !(a <= timeout_s),
+            Some(a) => a.is_nan() || a > timeout_s,
             None => self.boot_s > self.config.startup_grace_s,
         }
     }
@@ -129,7 +129,11 @@ impl Supervisor {
     fn evaluate_faults(&mut self, h: &Health) -> FaultFlags {
         let c = &self.config;
         let dt = c.tick_s;
-        self.clock_err_s = if h.clock_read_error { self.clock_err_s + dt } else { 0.0 };
+        self.clock_err_s = if h.clock_read_error {
+            self.clock_err_s + dt
+        } else {
+            0.0
+        };
         if h.clock_backwards {
             self.clock_back_hold_s = c.safe_clear_s.max(dt);
         } else {
@@ -137,11 +141,28 @@ impl Supervisor {
         }
         let tension_ok = h.tension_n.filter(|t| t.is_finite());
         let tick = |timer: f32, cond: bool| if cond { (timer + dt).min(1.0e6) } else { 0.0 };
-        self.overload_s = tick(self.overload_s, matches!(tension_ok, Some(t) if t > c.tension_working_limit_n));
-        self.slack_s = tick(self.slack_s, matches!(tension_ok, Some(t) if t < c.tension_min_n));
-        self.break_s = tick(self.break_s, matches!(tension_ok, Some(t) if t < c.break_tension_n));
-        self.winch_fault_ticks = if h.winch_fault { self.winch_fault_ticks.saturating_add(1) } else { 0 };
-        self.offset_fault_ticks = if h.offset_fault { self.offset_fault_ticks.saturating_add(1) } else { 0 };
+        self.overload_s = tick(
+            self.overload_s,
+            matches!(tension_ok, Some(t) if t > c.tension_working_limit_n),
+        );
+        self.slack_s = tick(
+            self.slack_s,
+            matches!(tension_ok, Some(t) if t < c.tension_min_n),
+        );
+        self.break_s = tick(
+            self.break_s,
+            matches!(tension_ok, Some(t) if t < c.break_tension_n),
+        );
+        self.winch_fault_ticks = if h.winch_fault {
+            self.winch_fault_ticks.saturating_add(1)
+        } else {
+            0
+        };
+        self.offset_fault_ticks = if h.offset_fault {
+            self.offset_fault_ticks.saturating_add(1)
+        } else {
+            0
+        };
         FaultFlags {
             clock_backwards: self.clock_back_hold_s > 0.0,
             clock_read: self.clock_err_s > c.clock_timeout_s,
@@ -220,8 +241,10 @@ impl Supervisor {
             }
             Mode::Stable => {
                 let rough = !m.initialised
-                    || !(m.omega_perp_rad_s <= c.stable_exit_omega_perp_rad_s)
-                    || !(m.anchor_angle_rad <= c.stable_exit_anchor_angle_rad);
+                    || m.omega_perp_rad_s.is_nan()
+                    || m.anchor_angle_rad.is_nan()
+                    || m.omega_perp_rad_s > c.stable_exit_omega_perp_rad_s
+                    || m.anchor_angle_rad > c.stable_exit_anchor_angle_rad;
                 self.exit_s = if rough { self.exit_s + dt } else { 0.0 };
                 if self.exit_s >= c.stable_exit_hold_s {
                     self.enter(Mode::Detumble);

@@ -2,7 +2,10 @@
 
 use crate::precheck::PrecheckReport;
 use serde::Serialize;
-use tst_hal::{OffsetReading, RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample, WinchReading};
+use tst_hal::{
+    OffsetReading, RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample,
+    WinchReading,
+};
 
 /// Which device reads failed this tick.
 ///

@@ -7,7 +7,9 @@ use tst_sim::scenario::Scenario;
 
 /// Path of a scenario in the repository's `scenarios/` folder.
 pub fn scenario_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(name)
 }
 
 /// Load a scenario of the repository.

@@ -38,17 +38,26 @@ fn run(scenario: &Scenario, mut integrator: Integrator, duration_s: f64) -> Drif
     };
     for k in 0..n {
         let (t0, t1) = (k as f64 * tick, (k + 1) as f64 * tick);
-        integrator.advance(&mut model, t0, &mut y, t1).expect("integration");
+        integrator
+            .advance(&mut model, t0, &mut y, t1)
+            .expect("integration");
         normalize_quaternions(&mut y);
         let inv = Invariants::of(&model, &y);
         d.energy_rel = d.energy_rel.max(((inv.energy_j() - e0) / e0).abs());
-        d.linear_rel = d.linear_rel.max((inv.linear_n_s - i0.linear_n_s).norm() / p_scale);
-        d.angular_rel = d.angular_rel.max((inv.angular_cm_n_m_s - i0.angular_cm_n_m_s).norm() / h0);
+        d.linear_rel = d
+            .linear_rel
+            .max((inv.linear_n_s - i0.linear_n_s).norm() / p_scale);
+        d.angular_rel = d
+            .angular_rel
+            .max((inv.angular_cm_n_m_s - i0.angular_cm_n_m_s).norm() / h0);
         let (m, _, _) = tst_sim::sim::measure(&model, t1, &y);
         let kin = model.kinematics(&y);
         d.min_tension_n = d.min_tension_n.min(kin.tension_n);
         let a = m.anchor_angle_rad.to_degrees();
-        d.anchor_angle_range_deg = (d.anchor_angle_range_deg.0.min(a), d.anchor_angle_range_deg.1.max(a));
+        d.anchor_angle_range_deg = (
+            d.anchor_angle_range_deg.0.min(a),
+            d.anchor_angle_range_deg.1.max(a),
+        );
     }
     d
 }
@@ -62,9 +71,16 @@ fn free_space_scenario_is_conservative_taut_and_libration_rich() {
     assert_eq!(f.tug.thrust.thrust_n, 0.0);
     assert!(!f.tug.adcs.enabled);
     let d = run(&s, s.integrator(), 200.0);
-    assert!(d.min_tension_n > 5.0, "tether must stay taut, min tension {}", d.min_tension_n);
+    assert!(
+        d.min_tension_n > 5.0,
+        "tether must stay taut, min tension {}",
+        d.min_tension_n
+    );
     let (lo, hi) = d.anchor_angle_range_deg;
-    assert!(hi - lo > 10.0, "libration must be rich: anchor angle range {lo}..{hi} deg");
+    assert!(
+        hi - lo > 10.0,
+        "libration must be rich: anchor angle range {lo}..{hi} deg"
+    );
 }
 
 #[test]
@@ -81,8 +97,16 @@ fn rk4_at_the_default_step_conserves_energy_to_1e_6_and_momenta_to_1e_9_over_200
     );
     assert!(d.min_tension_n > 0.0, "must stay taut");
     assert!(d.energy_rel < 1e-6, "energy drift {:e}", d.energy_rel);
-    assert!(d.linear_rel < 1e-9, "linear momentum drift {:e}", d.linear_rel);
-    assert!(d.angular_rel < 1e-9, "angular momentum drift {:e}", d.angular_rel);
+    assert!(
+        d.linear_rel < 1e-9,
+        "linear momentum drift {:e}",
+        d.linear_rel
+    );
+    assert!(
+        d.angular_rel < 1e-9,
+        "angular momentum drift {:e}",
+        d.angular_rel
+    );
 }
 
 #[test]
@@ -101,6 +125,14 @@ fn adaptive_at_tight_tolerance_conserves_energy_to_1e_9_and_momenta_to_1e_9_over
     );
     assert!(d.min_tension_n > 0.0, "must stay taut");
     assert!(d.energy_rel < 1e-9, "energy drift {:e}", d.energy_rel);
-    assert!(d.linear_rel < 1e-9, "linear momentum drift {:e}", d.linear_rel);
-    assert!(d.angular_rel < 1e-9, "angular momentum drift {:e}", d.angular_rel);
+    assert!(
+        d.linear_rel < 1e-9,
+        "linear momentum drift {:e}",
+        d.linear_rel
+    );
+    assert!(
+        d.angular_rel < 1e-9,
+        "angular momentum drift {:e}",
+        d.angular_rel
+    );
 }

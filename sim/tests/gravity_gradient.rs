@@ -21,8 +21,11 @@ fn small_pitch_libration_frequency_is_within_1_percent_of_theory() {
     // Body axes are aligned with O: body x radial (200), body y along-track (400), body z
     // normal (300).
     let (j_along, j_pitch, j_radial) = (400.0, 300.0, 200.0);
-    params.tug = RigidBody::new(600.0, nalgebra::Matrix3::from_diagonal(&Vector3::new(j_radial, j_along, j_pitch)))
-        .expect("inertia");
+    params.tug = RigidBody::new(
+        600.0,
+        nalgebra::Matrix3::from_diagonal(&Vector3::new(j_radial, j_along, j_pitch)),
+    )
+    .expect("inertia");
     let mut model = Model::new(params);
     model.discrete.tether_broken = true;
 
@@ -56,7 +59,9 @@ fn small_pitch_libration_frequency_is_within_1_percent_of_theory() {
     let mut crossings = Vec::new();
     let mut peak: f64 = 0.0;
     while t < t_end {
-        integ.advance(&mut model, t, &mut y, t + dt).expect("integration");
+        integ
+            .advance(&mut model, t, &mut y, t + dt)
+            .expect("integration");
         t += dt;
         let st = State::view(&y);
         // pitch: angle of body x from the radial direction, about the orbit normal
@@ -71,7 +76,8 @@ fn small_pitch_libration_frequency_is_within_1_percent_of_theory() {
         prev = pitch;
     }
     assert!(crossings.len() >= 8, "{} crossings", crossings.len());
-    let measured_period = 2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let measured_period =
+        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
     let measured = 2.0 * std::f64::consts::PI / measured_period;
     println!(
         "pitch libration: measured {measured:.6e} rad/s, theory {expected:.6e} rad/s, ratio {:.5}, peak {:.3} deg",

@@ -70,7 +70,9 @@ fn one_body_follows_the_analytic_kepler_orbit_to_within_1_mm_over_one_orbit() {
     let mut worst: f64 = 0.0;
     for k in 1..=20 {
         let t1 = period * k as f64 / 20.0;
-        integ.advance(&mut probe, t, &mut y, t1).expect("integration");
+        integ
+            .advance(&mut probe, t, &mut y, t1)
+            .expect("integration");
         t = t1;
         let r = Vector3::new(y[idx::R1], y[idx::R1 + 1], y[idx::R1 + 2]);
         worst = worst.max((r - kepler_position(a, e, mu, t)).norm());

@@ -27,10 +27,19 @@ fn setup() -> Setup {
         .replace("initial_tilt_deg = [10.0, -8.0, 5.0]", "")
         .replace("initial_tilt_deg = [-12.0, 15.0, 20.0]", "")
         .replace("initial_rate_deg_s = [1.0, -1.5, 2.0]", "")
-        .replace("initial_rate_deg_s = [2.0, -3.0, 2.5]", "initial_rate_deg_s = [0.0, 0.0, 0.0]")
-        .replace("system_rate_deg_s = [0.0, 0.0, 3.0]", "system_rate_deg_s = [0.0, 0.0, 0.0]")
+        .replace(
+            "initial_rate_deg_s = [2.0, -3.0, 2.5]",
+            "initial_rate_deg_s = [0.0, 0.0, 0.0]",
+        )
+        .replace(
+            "system_rate_deg_s = [0.0, 0.0, 3.0]",
+            "system_rate_deg_s = [0.0, 0.0, 0.0]",
+        )
         .replace("damping_n_s = 0.0", "damping_n_s = 3162.0")
-        .replace("working_limit_n = 500.0", "working_limit_n = 500.0\ninitial_slack_m = 0.5");
+        .replace(
+            "working_limit_n = 500.0",
+            "working_limit_n = 500.0\ninitial_slack_m = 0.5",
+        );
     let s = tst_sim::scenario::Scenario::from_toml_str(&text).expect("scenario");
     let mut model = Model::new(s.model_params());
     model.set_commands(Commands::default());
@@ -69,7 +78,9 @@ fn check(integrator: Integrator, name: &str, tension_rel_tol: f64) {
     let mut event_t = None;
     let mut worst_rel: f64 = 0.0;
     while t < t_taut + 1.5 {
-        integ.advance(&mut su.model, t, &mut su.y, t + dt).expect("integration");
+        integ
+            .advance(&mut su.model, t, &mut su.y, t + dt)
+            .expect("integration");
         t += dt;
         if event_t.is_none() {
             if let Some(e) = su.model.last_event {
@@ -80,7 +91,10 @@ fn check(integrator: Integrator, name: &str, tension_rel_tol: f64) {
         }
         let k = su.model.kinematics(&su.y);
         if t < t_taut - 1e-9 {
-            assert_eq!(k.tension_n, 0.0, "{name}: tension must be zero while slack (t = {t})");
+            assert_eq!(
+                k.tension_n, 0.0,
+                "{name}: tension must be zero while slack (t = {t})"
+            );
         } else {
             let expected = analytic_tension(&su, t - t_taut);
             if expected > 1.0 {
@@ -89,9 +103,17 @@ fn check(integrator: Integrator, name: &str, tension_rel_tol: f64) {
         }
     }
     let te = event_t.expect("the taut event must be located");
-    println!("{name}: taut event at {te:.12} s (analytic {t_taut}), worst tension error {worst_rel:.2e}");
-    assert!((te - t_taut).abs() < 1e-6, "{name}: event at {te}, analytic {t_taut}");
-    assert!(worst_rel < tension_rel_tol, "{name}: tension error {worst_rel:e}");
+    println!(
+        "{name}: taut event at {te:.12} s (analytic {t_taut}), worst tension error {worst_rel:.2e}"
+    );
+    assert!(
+        (te - t_taut).abs() < 1e-6,
+        "{name}: event at {te}, analytic {t_taut}"
+    );
+    assert!(
+        worst_rel < tension_rel_tol,
+        "{name}: tension error {worst_rel:e}"
+    );
 }
 
 #[test]
@@ -102,10 +124,10 @@ fn adaptive_locates_the_taut_transition_within_1e_6_s_and_matches_the_spring_dam
         max_step_s: 0.1,
         ..AdaptiveConfig::default()
     }));
-    check(integ, "adaptive", 1e-6);
+    check(integ, "adaptive", 1e-8);
 }
 
 #[test]
 fn rk4_locates_the_taut_transition_within_1e_6_s_and_matches_the_spring_damper() {
-    check(Integrator::Rk4(Rk4 { max_step_s: 0.01 }), "rk4", 1e-5);
+    check(Integrator::Rk4(Rk4 { max_step_s: 0.01 }), "rk4", 1e-7);
 }

@@ -173,6 +173,7 @@ impl DormandPrince {
         }
         let mut k1 = sys.rhs(t, y);
         stats.rhs_evals += 1;
+        sys.begin(t, y);
         let mut g0 = sys.events(t, y);
         let mut events_here = 0u32;
         while t < t1 {

@@ -21,6 +21,9 @@ pub const MAX_EVENTS_PER_STEP: u32 = 64;
 
 /// An ODE with event functions: `ẏ = f(t, y)` and `g(t, y)` whose sign changes are events.
 pub trait OdeSystem<const D: usize, const E: usize> {
+    /// Called at the start of every integration call: synchronise discrete modes with the
+    /// state (the right-hand side must be smooth within a mode).
+    fn begin(&mut self, _t: f64, _y: &SVector<f64, D>) {}
     /// The right-hand side `f(t, y)`.
     fn rhs(&self, t: f64, y: &SVector<f64, D>) -> SVector<f64, D>;
     /// The event functions `g(t, y)`; an event is a change of `g_i > 0`.

@@ -42,6 +42,7 @@ impl Rk4 {
         let n = (span / self.max_step_s - 1e-9).ceil().max(1.0) as u64;
         let h_nom = span / n as f64;
         let mut t = t0;
+        sys.begin(t, y);
         let mut g0 = sys.events(t, y);
         let mut events_here = 0u32;
         for k in 1..=n {

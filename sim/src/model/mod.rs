@@ -67,6 +67,10 @@ pub struct Discrete {
     pub at_min_stop: bool,
     /// [-] the drum rests on the maximum-length stop
     pub at_max_stop: bool,
+    /// [-] the tether transmits force (taut and the Kelvin–Voigt force positive). Kept as
+    /// a mode so the right-hand side is smooth within a step; the integrators switch it at
+    /// located events and resynchronise it from the state at the start of each call.
+    pub tether_taut: bool,
     /// [-] the tether has broken (tension above the break load): no tether force any more
     pub tether_broken: bool,
     /// [-] the drum is jammed: `l̇` is forced to zero whatever the command
@@ -146,6 +150,16 @@ impl Model {
         }
     }
 
+    /// Set the tether mode from the state: taut when the anchors are farther apart than
+    /// the unstretched length and the Kelvin–Voigt force pulls.
+    pub fn sync_modes(&mut self, y: &StateVec) {
+        self.discrete.tether_taut = true;
+        let k = self.kinematics(y);
+        let s = State::view(y);
+        self.discrete.tether_taut =
+            !self.discrete.tether_broken && k.rho_m > s.len && k.kv_force_n > 0.0;
+    }
+
     /// Set the commands for the next control interval; a drum on a stop is released when
     /// commanded away from it.
     pub fn set_commands(&mut self, commands: Commands) {
@@ -186,12 +200,11 @@ impl Model {
             Vector3::x()
         };
         let rho_dot_m_s = e_n.dot(&(v_p1 - v_p2));
-        let (kv_force_n, tension_n) =
-            tether_force(&p.tether, rho_m, rho_dot_m_s, s.len, s.len_rate);
-        let tension_n = if self.discrete.tether_broken {
-            0.0
+        let (kv_force_n, _) = tether_force(&p.tether, rho_m, rho_dot_m_s, s.len, s.len_rate);
+        let tension_n = if self.discrete.tether_taut && !self.discrete.tether_broken {
+            kv_force_n.max(0.0)
         } else {
-            tension_n
+            0.0
         };
         Kinematics {
             r_nb1,
@@ -350,6 +363,10 @@ impl OrbitalFrame {
 }
 
 impl OdeSystem<N_STATE, N_EVENTS> for Model {
+    fn begin(&mut self, _t: f64, y: &StateVec) {
+        self.sync_modes(y);
+    }
+
     fn rhs(&self, t: f64, y: &StateVec) -> StateVec {
         let p = &self.params;
         let s = State::view(y);
@@ -423,12 +440,8 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
             return [1.0, 1.0, min_stop, max_stop, 1.0];
         }
         let k = self.kinematics(y);
-        let taut = k.rho_m - s.len;
-        // The force-zero function only matters while taut; keep its sign fixed otherwise
-        // so a slack tether does not fire spurious events.
-        let force = if taut > 0.0 { k.kv_force_n } else { 1.0 };
         let unbroken = self.params.tether.break_n - k.tension_n;
-        [taut, force, min_stop, max_stop, unbroken]
+        [k.rho_m - s.len, k.kv_force_n, min_stop, max_stop, unbroken]
     }
 
     fn on_event(&mut self, index: usize, t: f64, rising: bool, y: &mut StateVec) {
@@ -443,6 +456,7 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
         });
         let w = self.params.winch;
         match kind {
+            EventKind::TautSlack | EventKind::ForceZero => self.sync_modes(y),
             EventKind::WinchMinStop if !rising => {
                 self.discrete.at_min_stop = true;
                 y[idx::LEN] = w.min_length_m;
@@ -450,6 +464,7 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
             }
             EventKind::Break if !rising => {
                 self.discrete.tether_broken = true;
+                self.discrete.tether_taut = false;
             }
             EventKind::WinchMaxStop if !rising => {
                 self.discrete.at_max_stop = true;

@@ -1,0 +1,223 @@
+//! Malformed scenario files are rejected with an error naming the field; the shipped
+//! scenarios load.
+
+mod common;
+
+use tst_sim::scenario::Scenario;
+
+fn err_field(text: &str) -> (String, String) {
+    match Scenario::from_toml_str(text) {
+        Ok(_) => panic!("a malformed scenario was accepted"),
+        Err(e) => (e.field, e.reason),
+    }
+}
+
+fn record() -> String {
+    common::text("detumble.toml")
+}
+
+/// Replace exactly one occurrence of `from` in the scenario of record.
+fn mutate(from: &str, to: &str) -> String {
+    let t = record();
+    assert_eq!(
+        t.matches(from).count(),
+        1,
+        "`{from}` must occur once in detumble.toml"
+    );
+    t.replacen(from, to, 1)
+}
+
+#[test]
+fn shipped_scenarios_load() {
+    for name in ["detumble.toml", "tumbling.toml", "free_space.toml"] {
+        let s = common::load(name);
+        assert!(!s.name().is_empty());
+    }
+    let t = common::load("tumbling.toml");
+    assert_eq!(t.file.debris.initial_rate_deg_s, [1.0, 12.0, -6.0]);
+}
+
+#[test]
+fn scenario_of_record_has_the_spec_values() {
+    let s = common::load("detumble.toml");
+    let f = &s.file;
+    assert_eq!(f.duration_s, 900.0);
+    assert_eq!(f.integrator.tick_s, 0.1);
+    assert_eq!(f.orbit.altitude_km, 800.0);
+    assert_eq!(f.orbit.inclination_deg, 98.0);
+    assert_eq!((f.tug.mass_kg, f.debris.mass_kg), (600.0, 1200.0));
+    assert_eq!(f.debris.initial_rate_deg_s, [0.3, 4.0, -2.0]);
+    assert_eq!(f.debris.anchor_b2_m, [1.2, 0.0, 0.0]);
+    assert_eq!((f.offset.travel_m, f.offset.max_rate_m_s), (0.5, 0.1));
+    assert_eq!((f.tether.length_m, f.tether.ea_n), (50.0, 5.0e4));
+    assert_eq!(
+        (f.tether.break_n, f.tether.working_limit_n),
+        (2000.0, 500.0)
+    );
+    // C = 2ζ√(EA/l0 · m*)·l0 with ζ = 0.05, m* = 400 kg
+    let c = 2.0 * 0.05 * (5.0e4 / 50.0 * 400.0f64).sqrt() * 50.0;
+    assert!((f.tether.damping_n_s - c).abs() < 1.0, "C = {c}");
+    assert!((s.nominal_tension_n() - 40.0 / 3.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_wrong_type_names_the_field() {
+    let (field, reason) = err_field(&mutate("mass_kg = 600.0", "mass_kg = \"heavy\""));
+    assert_eq!(field, "tug.mass_kg", "{reason}");
+    assert!(reason.contains("invalid type"), "{reason}");
+}
+
+#[test]
+fn a_missing_field_names_the_field() {
+    let (field, reason) = err_field(&mutate("mass_kg = 1200.0\n", ""));
+    assert_eq!(field, "debris.mass_kg", "{reason}");
+    let (field, _) = err_field(&mutate("duration_s = 900.0\n", ""));
+    assert_eq!(field, "duration_s");
+}
+
+#[test]
+fn an_unknown_field_names_the_field() {
+    let (field, reason) = err_field(&mutate(
+        "break_n = 2000.0",
+        "break_n = 2000.0\ncolour = \"red\"",
+    ));
+    assert_eq!(field, "tether.colour", "{reason}");
+    assert!(reason.contains("unknown field"), "{reason}");
+}
+
+#[test]
+fn non_finite_values_name_the_field() {
+    assert_eq!(
+        err_field(&mutate("ea_n = 5.0e4", "ea_n = nan")).0,
+        "tether.ea_n"
+    );
+    assert_eq!(
+        err_field(&mutate("thrust_n = 20.0", "thrust_n = inf")).0,
+        "tug.thrust.thrust_n"
+    );
+    assert_eq!(
+        err_field(&mutate(
+            "anchor_b2_m = [1.2, 0.0, 0.0]",
+            "anchor_b2_m = [1.2, -inf, 0.0]"
+        ))
+        .0,
+        "debris.anchor_b2_m[1]"
+    );
+}
+
+#[test]
+fn physically_impossible_values_name_the_field() {
+    let cases = [
+        ("mass_kg = 600.0", "mass_kg = -600.0", "tug.mass_kg", "> 0"),
+        (
+            "inertia_kg_m2 = [[300.0, 0.0, 0.0], [0.0, 350.0, 0.0], [0.0, 0.0, 280.0]]",
+            "inertia_kg_m2 = [[300.0, 0.0, 0.0], [0.0, -350.0, 0.0], [0.0, 0.0, 280.0]]",
+            "tug.inertia_kg_m2",
+            "positive definite",
+        ),
+        (
+            "inertia_kg_m2 = [[300.0, 0.0, 0.0], [0.0, 350.0, 0.0], [0.0, 0.0, 280.0]]",
+            "inertia_kg_m2 = [[100.0, 0.0, 0.0], [0.0, 100.0, 0.0], [0.0, 0.0, 280.0]]",
+            "tug.inertia_kg_m2",
+            "triangle",
+        ),
+        (
+            "inertia_kg_m2 = [[900.0, 12.0, -8.0], [12.0, 1300.0, 5.0], [-8.0, 5.0, 1100.0]]",
+            "inertia_kg_m2 = [[900.0, 12.0, -8.0], [40.0, 1300.0, 5.0], [-8.0, 5.0, 1100.0]]",
+            "debris.inertia_kg_m2",
+            "symmetric",
+        ),
+        (
+            "length_m = 50.0",
+            "length_m = 10.0",
+            "tether.length_m",
+            "shorter than the winch minimum",
+        ),
+        (
+            "working_limit_n = 500.0",
+            "working_limit_n = 2500.0",
+            "tether.working_limit_n",
+            "below",
+        ),
+        (
+            "max_length_m = 100.0",
+            "max_length_m = 10.0",
+            "winch.max_length_m",
+            "exceed",
+        ),
+        (
+            "axis_b1 = [1.0, 0.0, 0.0]",
+            "axis_b1 = [0.0, 0.0, 0.0]",
+            "tug.thrust.axis_b1",
+            "non-zero",
+        ),
+        (
+            "axes_b2 = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
+            "axes_b2 = [[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]]",
+            "offset.axes_b2",
+            "orthonormal",
+        ),
+        (
+            "inclination_deg = 98.0",
+            "inclination_deg = 270.0",
+            "orbit.inclination_deg",
+            "in [0, 180]",
+        ),
+        ("tick_s = 0.1 ", "tick_s = 0.0 ", "integrator.tick_s", "> 0"),
+        (
+            "substeps = 10",
+            "substeps = 0",
+            "integrator.substeps",
+            "≥ 1",
+        ),
+        (
+            "rate_hz = 5.0",
+            "rate_hz = 50.0",
+            "sensors.pose.rate_hz",
+            "control rate",
+        ),
+        (
+            "noise_n = 0.5",
+            "noise_n = -0.5",
+            "sensors.tension.noise_n",
+            "≥ 0",
+        ),
+        (
+            "name = \"detumble\"",
+            "name = \"../etc\"",
+            "name",
+            "path separators",
+        ),
+    ];
+    for (from, to, field, why) in cases {
+        let (f, reason) = err_field(&mutate(from, to));
+        assert_eq!(f, field, "{from} → {to}: {reason}");
+        assert!(
+            reason.contains(why),
+            "{field}: reason `{reason}` should say `{why}`"
+        );
+    }
+    // a dropout probability is a probability
+    let (f, _) = err_field(&mutate(
+        "dropout_probability = 0.0\nattitude_noise_deg = 1.0",
+        "dropout_probability = 1.5\nattitude_noise_deg = 1.0",
+    ));
+    assert_eq!(f, "sensors.pose.dropout_probability");
+}
+
+#[test]
+fn syntax_errors_and_unknown_enum_values_are_reported_not_panicked() {
+    let (f, r) = err_field("name = \"x\"\n[integrator\nkind = 1");
+    assert_eq!(f, "<file>");
+    assert!(r.contains("TOML syntax"), "{r}");
+    let (f, r) = err_field(&mutate("kind = \"rk4\"", "kind = \"euler\""));
+    assert_eq!(f, "integrator.kind", "{r}");
+    let (f, _) = err_field("");
+    assert_eq!(f, "name");
+}
+
+#[test]
+fn errors_are_one_line() {
+    let e = Scenario::from_toml_str(&mutate("mass_kg = 600.0", "mass_kg = \"heavy\"")).unwrap_err();
+    assert!(!e.to_string().contains('\n'), "{e}");
+}
