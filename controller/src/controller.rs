@@ -12,6 +12,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 /// [µs] how far a sample timestamp may lead the controller clock and still be believed.
 const FUTURE_TOLERANCE_US: u64 = 500_000;
+/// [s] time over which the reel feed-forward of the anchor motion is faded in or out.
+const FEEDFORWARD_BLEND_S: f32 = 10.0;
 /// [s] oldest pose sample the estimator still applies (older ones are only counted).
 const MAX_POSE_LAG_S: f32 = 1.0;
 
@@ -49,6 +51,7 @@ struct Memory {
     offset_cmd_v_m: f32,
     offset_step_u_m: f32,
     offset_step_v_m: f32,
+    feedforward_weight: f32,
 }
 
 /// The flight controller: estimator, offset and reel laws, pre-check, supervisor.
@@ -378,10 +381,15 @@ impl Controller {
         // Span rate the anchor motion causes (debris rotation plus the offset stage over the
         // next tick, servo model from the readback): the anchor moving toward the tug
         // shortens the span, and the stiff tether would turn that into a tension swing.
+        // The feed-forward is blended in and out over FEEDFORWARD_BLEND_S: switched on as a
+        // step while the anchor already moves it would itself ring the axial mode.
         let ff_ok = matches!(mode, Mode::Check | Mode::Detumble | Mode::Stable)
             && self.estimator.is_converged();
+        let w_step = c.tick_s / FEEDFORWARD_BLEND_S;
+        let w = self.mem.feedforward_weight + if ff_ok { w_step } else { -w_step };
+        self.mem.feedforward_weight = w.clamp(0.0, 1.0);
         let feedforward = match e_b2 {
-            Some(e) if ff_ok => {
+            Some(e) if self.mem.feedforward_weight > 0.0 => {
                 let rate = |cmd: f32, now: f32| {
                     ((cmd - now) / c.offset_time_constant_s)
                         .clamp(-c.offset_max_rate_m_s, c.offset_max_rate_m_s)
@@ -393,7 +401,7 @@ impl Controller {
                     Vector3::zeros()
                 };
                 let v_anchor = omega_rel_b2.cross(&p2_b2) + v_stage;
-                -e.dot(&v_anchor)
+                -e.dot(&v_anchor) * self.mem.feedforward_weight
             }
             _ => 0.0,
         };

@@ -9,6 +9,7 @@
 #![deny(missing_docs)]
 
 pub mod devices;
+pub mod flight;
 pub mod integrate;
 pub mod invariants;
 pub mod model;

@@ -40,7 +40,7 @@ struct RunArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// who commands the winch and the offset
-    #[arg(long, value_enum, default_value_t = Policy::Hold)]
+    #[arg(long, value_enum, default_value_t = Policy::OffsetReel)]
     policy: Policy,
     /// override the scenario's integrator
     #[arg(long, value_enum)]
@@ -79,7 +79,8 @@ fn run(args: RunArgs) -> Result<(), String> {
             seed: args.seed,
             policy: args.policy,
         },
-    );
+    )
+    .map_err(|e| e.to_string())?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

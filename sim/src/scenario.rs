@@ -74,6 +74,18 @@ pub struct ScenarioFile {
     /// optional rotation of the whole configuration about its centre of mass
     #[serde(default)]
     pub initial: InitialSection,
+    /// optional settings of the flight controller that differ from the truth
+    #[serde(default)]
+    pub controller: Option<ControllerSection>,
+}
+
+/// `[controller]`: what the flight controller believes, where it differs from the truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// [kg·m²] the controller's nominal debris inertia (default: the true one)
+    #[serde(default)]
+    pub nominal_debris_inertia_kg_m2: Option<[[f64; 3]; 3]>,
 }
 
 /// The dynamics model.
@@ -973,6 +985,13 @@ fn validate(f: &ScenarioFile) -> R<()> {
     non_negative("sensors.winch.rate_noise_m_s", s.winch.rate_noise_m_s)?;
     non_negative("sensors.offset.quantum_m", s.offset.quantum_m)?;
 
+    if let Some(j) = f
+        .controller
+        .as_ref()
+        .and_then(|c| c.nominal_debris_inertia_kg_m2.as_ref())
+    {
+        check_inertia("controller.nominal_debris_inertia_kg_m2", j)?;
+    }
     let init = &f.initial;
     finite3("initial.system_rate_deg_s", &init.system_rate_deg_s)?;
     Ok(())

@@ -19,6 +19,10 @@ use crate::telemetry::Row;
 pub enum Policy {
     /// length and offset held: the uncontrolled case
     Hold,
+    /// the flight controller with the offset held at zero (tether length only)
+    ReelOnly,
+    /// the flight controller: offset and reel laws together
+    OffsetReel,
 }
 
 impl Policy {
@@ -26,6 +30,8 @@ impl Policy {
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Hold => "hold",
+            Self::ReelOnly => "reel-only",
+            Self::OffsetReel => "offset-reel",
         }
     }
 }
@@ -45,6 +51,9 @@ pub enum SimError {
     /// The integrator failed.
     #[error("integration failed: {0}")]
     Integration(#[from] IntegrationError),
+    /// The scenario gives the controller an invalid configuration.
+    #[error("controller configuration field `{}`: {}", .0.field, .0.reason)]
+    ControllerConfig(tst_controller::ConfigError),
 }
 
 /// Derived measures of the truth at one instant (SPEC §5, all relative to `O`).
@@ -111,6 +120,8 @@ pub struct Decision {
     pub mode: &'static str,
     /// [rad/s] estimated debris rate in `B2` (NaN when none)
     pub est_w2: [f64; 3],
+    /// [-] estimated `q_NB2` (NaN when none)
+    pub est_q2: [f64; 4],
 }
 
 /// One simulation in progress.
@@ -128,19 +139,29 @@ pub struct Simulation {
     integrator: Integrator,
     bench: Rc<RefCell<Bench>>,
     devices: Devices,
+    flight: Option<crate::flight::SimRunner>,
+    last_outputs: Option<tst_controller::Outputs>,
     /// integration counters so far
     pub stats: Stats,
 }
 
 impl Simulation {
     /// A simulation of `scenario` at its initial state.
-    pub fn new(scenario: &Scenario, options: RunOptions) -> Self {
-        let model = Model::new(scenario.model_params());
+    pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, SimError> {
+        let mut model = Model::new(scenario.model_params());
         let y = scenario.initial_state();
         let bench = Bench::new(scenario, options.seed).shared();
         let devices = Devices::new(&bench);
         let n_ticks = (scenario.file.duration_s / scenario.tick_s()).round() as u64;
-        Self {
+        model.sync_modes(&y);
+        let flight = match options.policy {
+            Policy::Hold => None,
+            Policy::ReelOnly | Policy::OffsetReel => Some(
+                crate::flight::runner(scenario, &devices, options.policy == Policy::OffsetReel)
+                    .map_err(SimError::ControllerConfig)?,
+            ),
+        };
+        Ok(Self {
             scenario: scenario.clone(),
             options,
             model,
@@ -151,8 +172,15 @@ impl Simulation {
             integrator: scenario.integrator(),
             bench,
             devices,
+            flight,
+            last_outputs: None,
             stats: Stats::default(),
-        }
+        })
+    }
+
+    /// The controller's outputs of the last tick (`None` without controller).
+    pub fn last_outputs(&self) -> Option<&tst_controller::Outputs> {
+        self.last_outputs.as_ref()
     }
 
     /// The scenario being run.
@@ -176,22 +204,38 @@ impl Simulation {
     }
 
     fn decide(&mut self) -> Decision {
-        match self.options.policy {
-            Policy::Hold => Decision {
+        let tug_offset_m = self
+            .scenario
+            .file
+            .tug
+            .offset
+            .as_ref()
+            .map_or([0.0; 2], |o| o.command_m);
+        let Some(runner) = self.flight.as_mut() else {
+            return Decision {
                 commands: Commands {
                     reel_rate_m_s: 0.0,
                     offset_m: [0.0; 2],
-                    tug_offset_m: self
-                        .scenario
-                        .file
-                        .tug
-                        .offset
-                        .as_ref()
-                        .map_or([0.0; 2], |o| o.command_m),
+                    tug_offset_m,
                 },
                 mode: "hold",
                 est_w2: [f64::NAN; 3],
+                est_q2: [f64::NAN; 4],
+            };
+        };
+        let out = crate::flight::tick(runner);
+        self.last_outputs = Some(out);
+        // the drives act on what they accepted, which is what the telemetry reports
+        let applied = self.bench.borrow().commands;
+        Decision {
+            commands: Commands {
+                reel_rate_m_s: applied.reel_rate_m_s,
+                offset_m: applied.offset_m,
+                tug_offset_m,
             },
+            mode: out.mode.as_str(),
+            est_w2: out.telemetry.omega_b2_est_rad_s.map(f64::from),
+            est_q2: out.telemetry.q_nb2_est.map(f64::from),
         }
     }
 
@@ -241,6 +285,10 @@ impl Simulation {
             est_w2_x: d.est_w2[0],
             est_w2_y: d.est_w2[1],
             est_w2_z: d.est_w2[2],
+            est_q2_w: d.est_q2[0],
+            est_q2_x: d.est_q2[1],
+            est_q2_y: d.est_q2[2],
+            est_q2_z: d.est_q2[3],
             cmd_reel_rate: d.commands.reel_rate_m_s,
             cmd_off_u: d.commands.offset_m[0],
             cmd_off_v: d.commands.offset_m[1],

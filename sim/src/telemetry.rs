@@ -81,6 +81,14 @@ pub struct Row {
     pub est_w2_y: f64,
     /// [rad/s]
     pub est_w2_z: f64,
+    /// [-] estimated `q_NB2` scalar (NaN when no estimator runs)
+    pub est_q2_w: f64,
+    /// [-]
+    pub est_q2_x: f64,
+    /// [-]
+    pub est_q2_y: f64,
+    /// [-]
+    pub est_q2_z: f64,
     /// [m/s] reel-rate command
     pub cmd_reel_rate: f64,
     /// [m] offset command `u`

@@ -1,0 +1,94 @@
+//! The flight controller in the loop: `tst-controller` configured from a scenario and run
+//! through its own HAL runner against the simulated devices (software in the loop).
+
+use tst_controller::{Config, ConfigError, Controller, Devices as CtlDevices, Outputs, Runner};
+
+use crate::devices::{
+    Devices, SimClock, SimDirectionSensor, SimOffsetActuator, SimPoseSensor, SimTensionSensor,
+    SimTugAttitude, SimWinch,
+};
+use crate::scenario::Scenario;
+
+/// The controller's runner over the simulated devices.
+pub type SimRunner = Runner<
+    SimClock,
+    SimTugAttitude,
+    SimPoseSensor,
+    SimTensionSensor,
+    SimDirectionSensor,
+    SimWinch,
+    SimOffsetActuator,
+>;
+
+fn f32_3(a: &[f64; 3]) -> [f32; 3] {
+    a.map(|v| v as f32)
+}
+
+/// The controller configuration for a scenario: the flight defaults, with the physical
+/// parameters, limits and sensor characteristics a mission team would load for this
+/// tug and this debris. The debris inertia is the controller's *nominal* one, which a
+/// scenario may set apart from the truth (`controller.nominal_debris_inertia_kg_m2`).
+pub fn controller_config(scenario: &Scenario, offset_enabled: bool) -> Config {
+    let f = &scenario.file;
+    let mut c = Config::scenario_of_record();
+    c.tick_s = f.integrator.tick_s as f32;
+    let j = f
+        .controller
+        .as_ref()
+        .and_then(|c| c.nominal_debris_inertia_kg_m2)
+        .unwrap_or(f.debris.inertia_kg_m2);
+    c.debris_inertia_b2_kg_m2 = j.map(|r| f32_3(&r));
+    c.debris_mass_kg = f.debris.mass_kg as f32;
+    c.tug_mass_kg = f.tug.mass_kg as f32;
+    c.thrust_n = f.tug.thrust.thrust_n as f32;
+    c.anchor_a2_b2_m = f32_3(&f.debris.anchor_b2_m);
+    c.offset_axis_u_b2 = f32_3(&f.offset.axes_b2[0]);
+    c.offset_axis_v_b2 = f32_3(&f.offset.axes_b2[1]);
+    c.tug_exit_a1_b1_m = f32_3(&f.tug.anchor_b1_m);
+    c.tether_ea_n = f.tether.ea_n as f32;
+    c.winch_max_rate_m_s = f.winch.max_rate_m_s as f32;
+    c.winch_max_accel_m_s2 = f.winch.max_accel_m_s2 as f32;
+    c.winch_min_length_m = f.winch.min_length_m as f32;
+    c.winch_max_length_m = f.winch.max_length_m as f32;
+    c.winch_time_constant_s = f.winch.tau_s as f32;
+    c.offset_travel_m = f.offset.travel_m as f32;
+    c.offset_max_rate_m_s = f.offset.max_rate_m_s as f32;
+    c.offset_time_constant_s = f.offset.tau_s as f32;
+    c.tension_working_limit_n = f.tether.working_limit_n as f32;
+    let s = &f.sensors;
+    c.pose_attitude_sigma_rad = (s.pose.attitude_noise_deg.to_radians() as f32).max(1e-4);
+    c.pose_period_s = (1.0 / s.pose.sampling.rate_hz) as f32;
+    c.pose_position_sigma_m = (s.pose.position_noise_m as f32).max(1e-3);
+    c.tension_sigma_n = (s.tension.noise_n as f32).max(0.01);
+    c.direction_sigma_rad = (s.direction.noise_deg.to_radians() as f32).max(1e-4);
+    c.tug_attitude_sigma_rad = (s.tug_attitude.attitude_noise_deg.to_radians() as f32).max(1e-5);
+    c.offset_enabled = offset_enabled;
+    c
+}
+
+/// Build the runner for a scenario over the given device handles.
+pub fn runner(
+    scenario: &Scenario,
+    devices: &Devices,
+    offset_enabled: bool,
+) -> Result<SimRunner, ConfigError> {
+    let controller = Controller::new(controller_config(scenario, offset_enabled))?;
+    let d = devices.clone();
+    Ok(Runner::new(
+        CtlDevices {
+            clock: d.clock,
+            tug: d.tug,
+            pose: d.pose,
+            tension: d.tension,
+            direction: d.direction,
+            winch: d.winch,
+            offset: d.offset,
+        },
+        controller,
+    ))
+}
+
+/// One tick of the controller through its runner.
+pub fn tick(runner: &mut SimRunner) -> Outputs {
+    runner.tick()
+}
