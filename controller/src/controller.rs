@@ -373,9 +373,14 @@ impl Controller {
             _ => (0.0, 0.0),
         };
         let prev_step = (self.mem.offset_step_u_m, self.mem.offset_step_v_m);
-        let off_cmd = self
-            .offset_law
-            .limit_smooth(prev_off, prev_step, off_target);
+        // Safe heads straight back to zero (rate limit only); elsewhere the command is also
+        // acceleration-limited so the reel can follow the span rate it causes.
+        let off_cmd = if mode == Mode::Safe {
+            self.offset_law.limit(prev_off, off_target)
+        } else {
+            self.offset_law
+                .limit_smooth(prev_off, prev_step, off_target)
+        };
         self.mem.offset_step_u_m = off_cmd.0 - prev_off.0;
         self.mem.offset_step_v_m = off_cmd.1 - prev_off.1;
         // Span rate the anchor motion causes (debris rotation plus the offset stage over the

@@ -8,6 +8,7 @@
 //! - [`telemetry`], [`plots`]: the SPEC §6 outputs.
 #![deny(missing_docs)]
 
+pub mod compare;
 pub mod devices;
 pub mod flight;
 pub mod integrate;

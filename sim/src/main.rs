@@ -22,6 +22,18 @@ struct Cli {
 enum Command {
     /// Run one scenario and write telemetry.csv, summary.json and plots.
     Run(RunArgs),
+    /// Run scenarios under hold, reel-only and offset-reel; write a table and overlay plots.
+    Compare {
+        /// scenario files (TOML)
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// output folder
+        #[arg(long, default_value = "out/compare")]
+        out: PathBuf,
+        /// seed of every random stream
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Load and validate a scenario file without running it.
     Check {
         /// scenario file (TOML)
@@ -139,10 +151,39 @@ fn run(args: RunArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn compare(paths: &[PathBuf], out: &std::path::Path, seed: u64) -> Result<(), String> {
+    let scenarios = paths
+        .iter()
+        .map(|p| Scenario::load(p).map_err(|e| format!("{}: {e}", p.display())))
+        .collect::<Result<Vec<_>, _>>()?;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let bar = ProgressBar::new((scenarios.len() * 3) as u64);
+    let mut cmps = Vec::new();
+    for s in &scenarios {
+        bar.set_message(s.name().to_string());
+        let c = tst_sim::compare::compare(s, seed).map_err(|e| e.to_string())?;
+        bar.inc(3);
+        tst_sim::compare::write_overlay_plots(out, &c)?;
+        cmps.push(c);
+    }
+    bar.finish_and_clear();
+    let table = tst_sim::compare::markdown_table(&cmps);
+    let path = out.join("comparison.md");
+    std::fs::write(&path, &table).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    print!("{table}");
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => run(a),
+        Command::Compare {
+            scenarios,
+            out,
+            seed,
+        } => compare(&scenarios, &out, seed),
         Command::Check { scenario } => Scenario::load(&scenario)
             .map(|s| println!("{}: ok", s.name()))
             .map_err(|e| e.to_string()),

@@ -1,0 +1,157 @@
+//! The capability pre-check against simulated outcomes on a grid of cases: initial rate
+//! magnitude and direction, thrust (hence tension), offset travel and debris inertia.
+//! The verdict "stabilizable within the budget" must agree with the closed-loop outcome in
+//! at least 90% of the cases (issue: capability pre-check validated).
+
+use nalgebra::Vector3;
+use tst_sim::scenario::Scenario;
+use tst_sim::sim::Policy;
+use tst_tests::{load, run};
+
+const BUDGET_S: f64 = 240.0;
+
+struct Case {
+    rate_deg_s: f64,
+    dir_deg: f64,
+    thrust_n: f64,
+    travel_m: f64,
+    inertia_scale: f64,
+}
+
+fn grid() -> Vec<Case> {
+    let mut v = Vec::new();
+    // rate magnitude × direction at the nominal hardware
+    for &rate in &[2.0, 6.0, 10.0, 14.0, 18.0, 24.0, 30.0] {
+        for &dir in &[0.0, 60.0, 135.0, 250.0] {
+            v.push(Case {
+                rate_deg_s: rate,
+                dir_deg: dir,
+                thrust_n: 20.0,
+                travel_m: 0.5,
+                inertia_scale: 1.0,
+            });
+        }
+    }
+    // thrust (tension), offset travel and inertia at a few rates
+    for &rate in &[4.0, 10.0, 16.0] {
+        for &thrust in &[8.0, 40.0] {
+            v.push(Case {
+                rate_deg_s: rate,
+                dir_deg: 30.0,
+                thrust_n: thrust,
+                travel_m: 0.5,
+                inertia_scale: 1.0,
+            });
+        }
+        for &travel in &[0.15, 0.3] {
+            v.push(Case {
+                rate_deg_s: rate,
+                dir_deg: 30.0,
+                thrust_n: 20.0,
+                travel_m: travel,
+                inertia_scale: 1.0,
+            });
+        }
+        for &js in &[0.6, 1.6] {
+            v.push(Case {
+                rate_deg_s: rate,
+                dir_deg: 30.0,
+                thrust_n: 20.0,
+                travel_m: 0.5,
+                inertia_scale: js,
+            });
+        }
+    }
+    for &rate in &[8.0, 20.0] {
+        for &(thrust, travel, js) in &[
+            (10.0, 0.25, 1.3),
+            (30.0, 0.5, 0.8),
+            (15.0, 0.4, 1.0),
+            (25.0, 0.2, 1.2),
+        ] {
+            v.push(Case {
+                rate_deg_s: rate,
+                dir_deg: 100.0,
+                thrust_n: thrust,
+                travel_m: travel,
+                inertia_scale: js,
+            });
+        }
+    }
+    v
+}
+
+fn scenario_for(base: &Scenario, c: &Case) -> Scenario {
+    let mut f = base.file.clone();
+    f.duration_s = BUDGET_S + 60.0;
+    // the rate lies perpendicular to the tether (debris x) at angle `dir` in the y–z plane,
+    // plus the record's small axial component
+    let d = c.dir_deg.to_radians();
+    f.debris.initial_rate_deg_s = [0.3, c.rate_deg_s * d.cos(), c.rate_deg_s * d.sin()];
+    f.tug.thrust.thrust_n = c.thrust_n;
+    f.offset.travel_m = c.travel_m;
+    for row in f.debris.inertia_kg_m2.iter_mut() {
+        for x in row.iter_mut() {
+            *x *= c.inertia_scale;
+        }
+    }
+    Scenario::from_file(f).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn precheck_verdict_agrees_with_the_simulated_outcome_in_at_least_90_percent_of_cases() {
+    let base = load("detumble.toml");
+    let cases = grid();
+    assert!(cases.len() >= 50, "{} cases", cases.len());
+    let (mut tp, mut tn, mut fp, mut fn_) = (0, 0, 0, 0);
+    let mut lines = Vec::new();
+    for c in &cases {
+        let s = scenario_for(&base, c);
+        let cfg = tst_sim::flight::controller_config(&s, true);
+        let w = Vector3::from(s.file.debris.initial_rate_deg_s).map(|x| x.to_radians() as f32);
+        // the towing equilibrium direction: the tether along the anchor
+        let e = Vector3::new(1.0f32, 0.0, 0.0);
+        let report = tst_controller::precheck(&cfg, w, e, cfg.nominal_tension_n(), BUDGET_S as f32);
+        let out = run(&s, Policy::OffsetReel, 1);
+        let sim_ok = out
+            .summary
+            .stabilization_time_s
+            .is_some_and(|t| t <= BUDGET_S);
+        let pred_ok = report.stabilizable_within_budget;
+        match (pred_ok, sim_ok) {
+            (true, true) => tp += 1,
+            (false, false) => tn += 1,
+            (true, false) => fp += 1,
+            (false, true) => fn_ += 1,
+        }
+        lines.push(format!(
+            "| {:.0} | {:.0} | {:.0} | {:.2} | {:.1} | {} ({:.0} s) | {} ({}) |",
+            c.rate_deg_s,
+            c.dir_deg,
+            c.thrust_n,
+            c.travel_m,
+            c.inertia_scale,
+            if pred_ok { "yes" } else { "no" },
+            report.time_to_stabilize_s.min(99999.0),
+            if sim_ok { "yes" } else { "no" },
+            out.summary
+                .stabilization_time_s
+                .map_or("never".to_string(), |t| format!("{t:.0} s")),
+        ));
+    }
+    let n = cases.len();
+    let agree = (tp + tn) as f64 / n as f64;
+    println!("| ω⊥0 [deg/s] | direction [deg] | thrust [N] | travel [m] | inertia × | pre-check: within {BUDGET_S} s | simulated |");
+    println!("|---|---|---|---|---|---|---|");
+    for l in &lines {
+        println!("{l}");
+    }
+    println!("\nconfusion (rows: pre-check, columns: simulation), {n} cases");
+    println!("| | sim yes | sim no |\n|---|---|---|\n| pre-check yes | {tp} | {fp} |\n| pre-check no | {fn_} | {tn} |");
+    println!("agreement {:.1}%", 100.0 * agree);
+    assert!(
+        tp > 0 && tn > 0,
+        "the grid must contain both outcomes (tp {tp}, tn {tn})"
+    );
+    assert!(agree >= 0.9, "agreement {:.1}% < 90%", 100.0 * agree);
+}
