@@ -88,7 +88,16 @@ pub fn runner(
     ))
 }
 
-/// One tick of the controller through its runner.
-pub fn tick(runner: &mut SimRunner) -> Outputs {
-    runner.tick()
+/// What closes the loop at each control tick: reads the simulated devices through the HAL
+/// traits, decides, and writes the commands back. The SIL runner is one; a
+/// processor-in-the-loop bridge that ships the inputs to an emulated target is another.
+pub trait FlightComputer {
+    /// One control tick; an error stops the run (a lost link, a dead target).
+    fn tick(&mut self) -> Result<Outputs, String>;
+}
+
+impl FlightComputer for SimRunner {
+    fn tick(&mut self) -> Result<Outputs, String> {
+        Ok(Runner::tick(self))
+    }
 }

@@ -51,6 +51,9 @@ pub enum SimError {
     /// The integrator failed.
     #[error("integration failed: {0}")]
     Integration(#[from] IntegrationError),
+    /// The flight computer failed (e.g. the processor-in-the-loop link).
+    #[error("flight computer: {0}")]
+    FlightComputer(String),
     /// The scenario gives the controller an invalid configuration.
     #[error("controller configuration field `{}`: {}", .0.field, .0.reason)]
     ControllerConfig(tst_controller::ConfigError),
@@ -139,7 +142,7 @@ pub struct Simulation {
     integrator: Integrator,
     bench: Rc<RefCell<Bench>>,
     devices: Devices,
-    flight: Option<crate::flight::SimRunner>,
+    flight: Option<Box<dyn crate::flight::FlightComputer>>,
     last_outputs: Option<tst_controller::Outputs>,
     /// integration counters so far
     pub stats: Stats,
@@ -148,19 +151,33 @@ pub struct Simulation {
 impl Simulation {
     /// A simulation of `scenario` at its initial state.
     pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, SimError> {
+        Self::with_flight_computer(scenario, options, |devices| {
+            Ok(match options.policy {
+                Policy::Hold => None,
+                Policy::ReelOnly | Policy::OffsetReel => Some(Box::new(
+                    crate::flight::runner(scenario, devices, options.policy == Policy::OffsetReel)
+                        .map_err(SimError::ControllerConfig)?,
+                )
+                    as Box<dyn crate::flight::FlightComputer>),
+            })
+        })
+    }
+
+    /// A simulation whose loop is closed by the flight computer `make` builds over the
+    /// simulated devices (the SIL runner, or a processor-in-the-loop bridge); `None` holds
+    /// length and offset.
+    pub fn with_flight_computer(
+        scenario: &Scenario,
+        options: RunOptions,
+        make: impl FnOnce(&Devices) -> Result<Option<Box<dyn crate::flight::FlightComputer>>, SimError>,
+    ) -> Result<Self, SimError> {
         let mut model = Model::new(scenario.model_params());
         let y = scenario.initial_state();
         let bench = Bench::new(scenario, options.seed).shared();
         let devices = Devices::new(&bench);
         let n_ticks = (scenario.file.duration_s / scenario.tick_s()).round() as u64;
         model.sync_modes(&y);
-        let flight = match options.policy {
-            Policy::Hold => None,
-            Policy::ReelOnly | Policy::OffsetReel => Some(
-                crate::flight::runner(scenario, &devices, options.policy == Policy::OffsetReel)
-                    .map_err(SimError::ControllerConfig)?,
-            ),
-        };
+        let flight = make(&devices)?;
         Ok(Self {
             scenario: scenario.clone(),
             options,
@@ -203,7 +220,7 @@ impl Simulation {
         self.tick > self.n_ticks
     }
 
-    fn decide(&mut self) -> Decision {
+    fn decide(&mut self) -> Result<Decision, SimError> {
         let tug_offset_m = self
             .scenario
             .file
@@ -212,7 +229,7 @@ impl Simulation {
             .as_ref()
             .map_or([0.0; 2], |o| o.command_m);
         let Some(runner) = self.flight.as_mut() else {
-            return Decision {
+            return Ok(Decision {
                 commands: Commands {
                     reel_rate_m_s: 0.0,
                     offset_m: [0.0; 2],
@@ -221,13 +238,16 @@ impl Simulation {
                 mode: "hold",
                 est_w2: [f64::NAN; 3],
                 est_q2: [f64::NAN; 4],
-            };
+            });
         };
-        let out = crate::flight::tick(runner);
+        let out = match runner.tick() {
+            Ok(o) => o,
+            Err(e) => return Err(SimError::FlightComputer(e)),
+        };
         self.last_outputs = Some(out);
         // the drives act on what they accepted, which is what the telemetry reports
         let applied = self.bench.borrow().commands;
-        Decision {
+        Ok(Decision {
             commands: Commands {
                 reel_rate_m_s: applied.reel_rate_m_s,
                 offset_m: applied.offset_m,
@@ -236,7 +256,7 @@ impl Simulation {
             mode: out.mode.as_str(),
             est_w2: out.telemetry.omega_b2_est_rad_s.map(f64::from),
             est_q2: out.telemetry.q_nb2_est.map(f64::from),
-        }
+        })
     }
 
     /// Run one control tick: sense, decide, record, integrate to the next tick.
@@ -245,7 +265,7 @@ impl Simulation {
         let t = self.t;
         let (m, truth, rho) = measure(&self.model, t, &self.y);
         self.bench.borrow_mut().sample(&truth);
-        let d = self.decide();
+        let d = self.decide()?;
         self.model.set_commands(d.commands);
         let s = State::view(&self.y);
         let row = Row {
