@@ -9,7 +9,7 @@ use core::fmt;
 const DEG: f32 = core::f32::consts::PI / 180.0;
 
 /// All parameters of the controller.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// [s] controller tick period
     pub tick_s: f32,
@@ -297,8 +297,8 @@ impl Config {
             reel_length_hold_gain_per_s: 0.005,
             reel_overload_fraction: 0.6,
             reel_overload_gain_m_s_n: 5.0e-3,
-            reel_slack_tension_n: 3.0,
-            reel_slack_rate_m_s: 0.05,
+            reel_slack_tension_n: 4.5,
+            reel_slack_rate_m_s: 0.1,
             check_max_s: 15.0,
             stable_enter_omega_perp_rad_s: 0.15 * DEG,
             stable_enter_anchor_angle_rad: 4.0 * DEG,

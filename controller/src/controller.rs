@@ -394,7 +394,7 @@ impl Controller {
         let w = self.mem.feedforward_weight + if ff_ok { w_step } else { -w_step };
         self.mem.feedforward_weight = w.clamp(0.0, 1.0);
         let feedforward = match e_b2 {
-            Some(e) if self.mem.feedforward_weight > 0.0 => {
+            Some(e) if ff_ok || self.mem.feedforward_weight > 0.0 => {
                 let rate = |cmd: f32, now: f32| {
                     ((cmd - now) / c.offset_time_constant_s)
                         .clamp(-c.offset_max_rate_m_s, c.offset_max_rate_m_s)
@@ -405,8 +405,9 @@ impl Controller {
                 } else {
                     Vector3::zeros()
                 };
-                let v_anchor = omega_rel_b2.cross(&p2_b2) + v_stage;
-                -e.dot(&v_anchor) * self.mem.feedforward_weight
+                // the stage's own motion is known from the command, so it is fed forward in
+                // full; only the estimated rotation part is blended in
+                -e.dot(&(omega_rel_b2.cross(&p2_b2) * self.mem.feedforward_weight + v_stage))
             }
             _ => 0.0,
         };
