@@ -156,6 +156,8 @@ pub struct Config {
     pub stable_exit_hold_s: f32,
     /// [s] tension below `tension_min_n` this long is a slack fault
     pub slack_timeout_s: f32,
+    /// [-] identical consecutive load-cell samples that mean a frozen reading (0: off)
+    pub tension_stuck_samples: u32,
     /// [N] tension below this counts toward a tether break
     pub break_tension_n: f32,
     /// [s] tension below `break_tension_n` this long is a tether-break fault
@@ -306,7 +308,8 @@ impl Config {
             stable_exit_omega_perp_rad_s: 0.3 * DEG,
             stable_exit_anchor_angle_rad: 8.0 * DEG,
             stable_exit_hold_s: 2.0,
-            slack_timeout_s: 10.0,
+            slack_timeout_s: 1.5,
+            tension_stuck_samples: 20,
             break_tension_n: 0.5,
             break_timeout_s: 30.0,
             overload_timeout_s: 0.3,

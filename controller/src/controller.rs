@@ -35,6 +35,9 @@ struct Memory {
     last_pose_t_us: Option<u64>,
     tension_good_us: Option<u64>,
     tension_n: f32,
+    tension_last_t_us: Option<u64>,
+    tension_last_raw: f32,
+    tension_repeats: u32,
     direction_good_us: Option<u64>,
     e_n: Option<Vector3<f32>>,
     winch_good_us: Option<u64>,
@@ -165,7 +168,22 @@ impl Controller {
         let tug_fresh = matches!(age_s(now, self.mem.tug_good_us), Some(a) if a <= c.tug_timeout_s);
 
         let ts = inputs.tension;
+        // A live load cell always shows noise; bit-identical new samples mean a frozen
+        // reading, which must not pass for a fresh one.
+        if !re.tension && self.mem.tension_last_t_us != Some(ts.t_us) {
+            self.mem.tension_last_t_us = Some(ts.t_us);
+            let same = ts.tension_n.to_bits() == self.mem.tension_last_raw.to_bits();
+            self.mem.tension_repeats = if same {
+                self.mem.tension_repeats.saturating_add(1)
+            } else {
+                0
+            };
+            self.mem.tension_last_raw = ts.tension_n;
+        }
+        let tension_stuck =
+            c.tension_stuck_samples > 0 && self.mem.tension_repeats >= c.tension_stuck_samples;
         if !re.tension
+            && !tension_stuck
             && ts.valid
             && ts.tension_n.is_finite()
             && ts.tension_n > -10.0
@@ -332,6 +350,7 @@ impl Controller {
             winch_age_s: age_s(now, self.mem.winch_good_us),
             offset_age_s: age_s(now, self.mem.offset_good_us),
             tension_n: tension,
+            tension_stuck,
             winch_fault: winch_fresh && self.mem.winch_fault,
             offset_fault: offset_fresh && self.mem.offset_fault,
         };

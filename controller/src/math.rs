@@ -86,14 +86,52 @@ pub(crate) fn exp_map(phi: Vector3<f32>) -> UnitQuaternion<f32> {
             0.5 * phi.z,
         ));
     }
-    let h = 0.5 * angle;
-    let s = libm::sinf(h) / angle;
-    UnitQuaternion::from_quaternion(Quaternion::new(
-        libm::cosf(h),
-        s * phi.x,
-        s * phi.y,
-        s * phi.z,
-    ))
+    let (sin_h, cos_h) = sin_cos(0.5 * angle);
+    let s = sin_h / angle;
+    UnitQuaternion::from_quaternion(Quaternion::new(cos_h, s * phi.x, s * phi.y, s * phi.z))
+}
+
+/// `(sin x, cos x)` computed in `f32` only.
+///
+/// Why not `libm::sinf`/`cosf`: they evaluate their kernels and the argument reduction
+/// in `f64`, which the Cortex-M4F has no hardware for (software double, several hundred
+/// cycles a call and ~8 KiB of flash; `docs/firmware.md`). Here: Cody–Waite reduction by
+/// `π/2` with a three-part constant, then the Cephes single-precision minimax kernels on
+/// `|r| ≤ π/4`. Within 2 ulp of the exact value for `|x| ≤ 8192` (the controller's
+/// arguments are angles of at most a few radians); beyond that still finite and within
+/// `[-1, 1]`. NaN or ±∞ give NaN, as `libm` does.
+pub(crate) fn sin_cos(x: f32) -> (f32, f32) {
+    // π/2 = P1 + P2 + P3; P1 and P2 have few significant bits, so k·P1 and k·P2 are exact
+    // for the k that occur and the subtraction loses nothing.
+    const P1: f32 = 1.570_312_5;
+    const P2: f32 = 4.837_513e-4;
+    const P3: f32 = 7.549_79e-8;
+    if !x.is_finite() {
+        return (f32::NAN, f32::NAN);
+    }
+    // Far outside the range the three-part constant serves, reduce by the `f32` value of
+    // 2π first (`%` is exact): bounded and periodic, though no longer accurate.
+    let x = if x.abs() > 8192.0 {
+        x % core::f32::consts::TAU
+    } else {
+        x
+    };
+    let q = x * core::f32::consts::FRAC_2_PI;
+    // Round to nearest (|q| < 5300 here, so the cast is exact).
+    let k = (q + 0.5f32.copysign(q)) as i32;
+    let kf = k as f32;
+    let r = ((x - kf * P1) - kf * P2) - kf * P3;
+    let z = r * r;
+    let sin_r = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let cos_r =
+        1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    let (s, c) = match k & 3 {
+        0 => (sin_r, cos_r),
+        1 => (cos_r, -sin_r),
+        2 => (-sin_r, -cos_r),
+        _ => (-cos_r, sin_r),
+    };
+    (s.clamp(-1.0, 1.0), c.clamp(-1.0, 1.0))
 }
 
 /// Skew-symmetric cross-product matrix `[v]×`.
@@ -132,5 +170,52 @@ pub(crate) fn angle_between(a: &Vector3<f32>, b: &Vector3<f32>) -> f32 {
         ang
     } else {
         0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sin_cos;
+
+    /// [-] distance in units in the last place between two finite `f32`.
+    fn ulps(a: f32, b: f32) -> u32 {
+        let key = |x: f32| {
+            let i = x.to_bits() as i32;
+            if i < 0 {
+                i32::MIN.wrapping_sub(i)
+            } else {
+                i
+            }
+        };
+        key(a).wrapping_sub(key(b)).unsigned_abs()
+    }
+
+    #[test]
+    fn f32_sin_cos_stays_within_two_ulp_of_libm_or_an_absolute_1e_7() {
+        let mut x = -50.0f32;
+        while x < 50.0 {
+            let (s, c) = sin_cos(x);
+            let (ls, lc) = (libm::sinf(x), libm::cosf(x));
+            // Near a zero the ulp of the result is tiny: compare absolutely there.
+            assert!(
+                ulps(s, ls) <= 2 || (s - ls).abs() < 1.0e-7,
+                "sin({x}) {s} vs {ls}"
+            );
+            assert!(
+                ulps(c, lc) <= 2 || (c - lc).abs() < 1.0e-7,
+                "cos({x}) {c} vs {lc}"
+            );
+            x += 0.000_731;
+        }
+    }
+
+    #[test]
+    fn f32_sin_cos_is_bounded_for_huge_and_nan_for_non_finite_arguments() {
+        for x in [1.0e6f32, -3.0e9, 1.0e30, f32::MAX] {
+            let (s, c) = sin_cos(x);
+            assert!(s.abs() <= 1.0 && c.abs() <= 1.0, "{x}");
+        }
+        assert!(sin_cos(f32::NAN).0.is_nan());
+        assert!(sin_cos(f32::INFINITY).1.is_nan());
     }
 }

@@ -7,13 +7,13 @@
 use crate::config::Config;
 use crate::math::{angle_between, normalize, vec3};
 use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// [s] value reported as the time to stabilise when the spin will not be stabilised.
 pub const NEVER_S: f32 = 1.0e6;
 
 /// Result of the pre-check.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PrecheckReport {
     /// [rad/s²] largest angular acceleration the controller's torque channel can impose
     /// about each body axis at the sustained tension (offset channel; reel channel when
@@ -43,6 +43,12 @@ pub struct PrecheckReport {
     pub capture_energy_j: f32,
     /// [N·m] damping torque the channel delivers when saturated
     pub damping_torque_n_m: f32,
+    /// [N·m] average decelerating torque over one turn at the initial rate (0 when capturable)
+    pub spin_down_torque_n_m: f32,
+    /// [s] predicted spin-down through full turns until the pendulum can capture (0 when capturable)
+    pub spin_down_s: f32,
+    /// [-] offset stage reversal efficiency at the pendulum frequency (saturated swings)
+    pub swing_efficiency: f32,
 }
 
 fn inertia(config: &Config) -> Matrix3<f32> {
@@ -109,10 +115,14 @@ pub fn precheck(
     let theta0 = angle_between(&a2, &e);
     rep.anchor_angle_rad = theta0;
 
-    // Residual axial spin: tether torques are ⟂ e, so L·e survives the detumble.
-    let j_par = e.dot(&(j * e));
-    rep.residual_axial_spin_rad_s = if j_par > 0.0 {
-        e.dot(&(j * w)) / j_par
+    // Residual axial spin: the tether force passes through the tug exit, so the debris
+    // momentum about the line from C2 to the tug (≈ e) survives the detumble; at the end
+    // the tether lies along the anchor (p2 ∥ e, δ = 0), so the spin that stays is
+    // L·e / (â2ᵀ J â2) — the axial moment of the *end* state, not of the current swing.
+    let e_end = normalize(a2).unwrap_or(e);
+    let j_par_end = e_end.dot(&(j * e_end));
+    rep.residual_axial_spin_rad_s = if j_par_end > 0.0 {
+        e.dot(&(j * w)) / j_par_end
     } else {
         w_par
     };
@@ -201,9 +211,52 @@ pub fn precheck(
     rep.capture_energy_j = capture;
     rep.capturable = energy < capture;
     rep.computed = true;
-    if !rep.capturable {
+
+    // The mean tension is the thrust's: at or below the slack threshold of the reel law the
+    // slack prevention reels in for good and the tether cannot be held taut.
+    if t <= config.reel_slack_tension_n || t <= config.tension_min_n || k_pend <= 0.0 {
         return rep;
     }
+
+    // Spin-down: not capturable, the debris rotates through full turns; the average
+    // decelerating torque over a turn brings the rate down to the capture rate.
+    let stage = Stage::of(config);
+    let omega_cap = libm::sqrtf(2.0 * capture.max(0.0) / j_swing);
+    // Over the top the anchor approaches the tug at up to |a2| ω: unless the winch can reel
+    // in that fast (rate and acceleration) the tether goes slack for about half a turn,
+    // and a slack longer than `slack_timeout_s` is a fault (Safe ends the detumble).
+    let follows = a2_len * omega_a0 <= config.winch_max_rate_m_s
+        && a2_len * omega_a0 * omega_a0 <= config.winch_max_accel_m_s2;
+    let slack_half_turn_s = if omega_a0 > 0.0 {
+        core::f32::consts::PI / omega_a0
+    } else {
+        f32::INFINITY
+    };
+    let slack_tolerated = slack_half_turn_s < config.slack_timeout_s;
+    let t_spin = if rep.capturable {
+        0.0
+    } else if !(follows || slack_tolerated) {
+        NEVER_S
+    } else {
+        let tumble = Tumble {
+            // taut: the tension may dip to the slack threshold; slack tolerated: to zero
+            swing_n: if follows { t - config.tension_min_n } else { t },
+            tension_n: t,
+            a2_m: a2_len,
+            delta_m: if config.offset_enabled {
+                tau_off / t
+            } else {
+                0.0
+            },
+            gain_n_s_m: config.reel_energy_gain_n_s_m,
+            stage,
+        };
+        rep.spin_down_torque_n_m = tumble.torque_n_m(omega_a0);
+        spin_down_time_s(j_swing, omega_a0, omega_cap, &tumble)
+    };
+    rep.spin_down_s = t_spin;
+    // The capture and damping phases start from the energy the first held swing has.
+    let omega_c0 = omega_a0.min(omega_cap);
 
     let omega_n = libm::sqrtf(k_pend / j_perp_max);
     let omega_thr = config
@@ -216,24 +269,25 @@ pub fn precheck(
         } else {
             f32::INFINITY
         };
-        // Saturated (bang-bang) phase: dω_a/dt = −(2/π) τ/J for a planar swing.
-        let t_sat = if omega_a0 > omega_sat {
-            core::f32::consts::FRAC_PI_2 * j_perp_max * (omega_a0 - omega_sat) / tau_off
-        } else {
+        // Saturated (bang-bang) phase: dω_a/dt = −(2/π) η τ/J for a planar swing; the stage
+        // must reverse its full travel every half swing, η = sinc(ω_n t_rev).
+        let eta = stage.efficiency(omega_n, tau_off / t);
+        rep.swing_efficiency = eta;
+        let t_sat = if omega_c0 <= omega_sat {
             0.0
+        } else if eta > 0.0 {
+            core::f32::consts::FRAC_PI_2 * j_perp_max * (omega_c0 - omega_sat) / (eta * tau_off)
+        } else {
+            NEVER_S
         };
         // Linear phase: slowest root of J s² + K_d s + K.
-        let zeta = if k_pend > 0.0 {
-            kd / (2.0 * libm::sqrtf(k_pend * j_perp_max))
-        } else {
-            0.0
-        };
+        let zeta = kd / (2.0 * libm::sqrtf(k_pend * j_perp_max));
         let sigma = if zeta <= 1.0 {
             zeta * omega_n
         } else {
             omega_n * (zeta - libm::sqrtf(zeta * zeta - 1.0))
         };
-        let start = omega_a0.min(omega_sat);
+        let start = omega_c0.min(omega_sat);
         let t_lin = if start > omega_thr && sigma > 0.0 {
             libm::logf(start / omega_thr) / sigma
         } else if start > omega_thr {
@@ -241,12 +295,12 @@ pub fn precheck(
         } else {
             0.0
         };
-        0.5 * t_ramp + t_sat + t_lin + config.stable_hold_s
+        0.5 * t_ramp + t_spin + t_sat + t_lin + config.stable_hold_s
     } else {
         // Reel only: dθ_a/dt = −η k_E |a2|² θ_a³ / (8J), η = 1/2 (tension tracking).
         let k_eff = 0.5 * config.reel_energy_gain_n_s_m;
         let theta_a0 = if omega_n > 0.0 {
-            (omega_a0 / omega_n).min(1.0)
+            (omega_c0 / omega_n).min(1.0)
         } else {
             0.0
         };
@@ -256,20 +310,135 @@ pub fn precheck(
             0.0
         };
         if theta_a0 <= theta_thr {
-            config.stable_hold_s
+            t_spin + config.stable_hold_s
         } else if k_eff > 0.0 && theta_thr > 0.0 && a2_len > 0.0 {
             (1.0 / (theta_thr * theta_thr) - 1.0 / (theta_a0 * theta_a0)) * 4.0 * j_perp_max
                 / (k_eff * a2_len * a2_len)
+                + t_spin
                 + config.stable_hold_s
         } else {
             NEVER_S
         }
     };
     rep.time_to_stabilize_s = if time.is_finite() {
-        time.min(NEVER_S)
+        time.clamp(0.0, NEVER_S)
     } else {
         NEVER_S
     };
-    rep.stabilizable_within_budget = budget_s.is_finite() && rep.time_to_stabilize_s <= budget_s;
+    rep.stabilizable_within_budget = budget_s.is_finite()
+        && rep.time_to_stabilize_s < NEVER_S
+        && rep.time_to_stabilize_s <= budget_s;
     rep
+}
+
+/// The offset stage as a torque source that must reverse: travel, rate and acceleration
+/// limits and the servo lag.
+#[derive(Debug, Clone, Copy)]
+struct Stage {
+    /// [m/s] rate limit
+    rate_m_s: f32,
+    /// [m/s²] acceleration limit of the command
+    accel_m_s2: f32,
+    /// [s] servo time constant
+    lag_s: f32,
+}
+
+impl Stage {
+    fn of(config: &Config) -> Stage {
+        Stage {
+            rate_m_s: config.offset_max_rate_m_s,
+            accel_m_s2: config.offset_max_accel_m_s2,
+            lag_s: config.offset_time_constant_s,
+        }
+    }
+
+    /// [s] time to move from `−δ` to `+δ` (trapezoidal rate profile) plus the servo lag.
+    fn reversal_s(&self, delta_m: f32) -> f32 {
+        let (v, a) = (self.rate_m_s, self.accel_m_s2);
+        if !(v > 0.0 && a > 0.0 && delta_m > 0.0) {
+            return if delta_m > 0.0 { f32::INFINITY } else { 0.0 };
+        }
+        let span = 2.0 * delta_m;
+        let move_s = if span >= v * v / a {
+            span / v + v / a
+        } else {
+            2.0 * libm::sqrtf(span / a)
+        };
+        move_s + self.lag_s
+    }
+
+    /// [-] fraction of the ideal square-wave work `(2/π) T δ` the stage delivers when the
+    /// torque must change sign every half period of an oscillation at `omega` (rad/s) and
+    /// the stage reverses between `±δ` over the phase `φ = ω t_rev`: `sin φ / φ`, zero for
+    /// `φ ≥ π` (a stage that cannot finish its reversal lags a quarter period: no net work).
+    fn efficiency(&self, omega_rad_s: f32, delta_m: f32) -> f32 {
+        let phi = omega_rad_s.abs() * self.reversal_s(delta_m);
+        if !phi.is_finite() || phi >= core::f32::consts::PI {
+            0.0
+        } else if phi < 1.0e-4 {
+            1.0
+        } else {
+            (libm::sinf(phi) / phi).clamp(0.0, 1.0)
+        }
+    }
+}
+
+/// A debris rotating through full turns on the tether.
+#[derive(Debug, Clone, Copy)]
+struct Tumble {
+    /// [N] mean (thrust-given) tension
+    tension_n: f32,
+    /// [N] largest tension swing below the mean (the tether can only pull)
+    swing_n: f32,
+    /// [m] anchor lever `|a2|`
+    a2_m: f32,
+    /// [m] usable offset travel (torque-limit clipped), 0 without the offset channel
+    delta_m: f32,
+    /// [N·s/m] tension modulation gain `k_E`
+    gain_n_s_m: f32,
+    stage: Stage,
+}
+
+impl Tumble {
+    /// [N·m] average decelerating torque over one turn at rotation rate `omega` (rad/s).
+    ///
+    /// Tension channel: the tether can only pull and the thrust fixes the mean tension at
+    /// `T`; the modulation swings it by at most `ΔT` below (and as much above) the mean, as
+    /// a square wave on the anchor's recession rate `|a2| ω sin θ`:
+    /// `(2/π) |a2| min(ΔT, k_E|a2|ω)`.
+    /// Offset channel: `(2/π) T δ` times the stage reversal efficiency, the sign changing
+    /// twice per turn.
+    fn torque_n_m(&self, omega_rad_s: f32) -> f32 {
+        let w = omega_rad_s.abs();
+        let two_pi = core::f32::consts::FRAC_2_PI;
+        let d_t = self.swing_n.min(self.gain_n_s_m * self.a2_m * w).max(0.0);
+        let tension = two_pi * self.a2_m * d_t;
+        let offset =
+            two_pi * self.tension_n * self.delta_m * self.stage.efficiency(w, self.delta_m);
+        tension + offset
+    }
+}
+
+/// [s] time to decelerate a rotation from `omega0` to `omega1` (rad/s) about an axis of
+/// moment `j` (kg·m²): `∫ J dω / τ(ω)`, midpoint rule on a fixed grid.
+fn spin_down_time_s(j_kg_m2: f32, omega0: f32, omega1: f32, tumble: &Tumble) -> f32 {
+    const STEPS: u16 = 32;
+    if !(omega0 > omega1) {
+        return 0.0;
+    }
+    let h = (omega0 - omega1) / f32::from(STEPS);
+    let mut t = 0.0_f32;
+    for i in 0..STEPS {
+        let w = omega1 + (f32::from(i) + 0.5) * h;
+        let tau = tumble.torque_n_m(w);
+        if !(tau > 0.0) {
+            return NEVER_S;
+        }
+        t += j_kg_m2 * h / tau;
+    }
+    if t.is_finite() {
+        t.min(NEVER_S)
+    } else {
+        NEVER_S
+    }
 }

@@ -27,6 +27,8 @@ pub struct Health {
     pub offset_age_s: Option<f32>,
     /// [N] latest good tension (None when the sensor is unusable)
     pub tension_n: Option<f32>,
+    /// [-] the load cell has repeated one value for `tension_stuck_samples` samples
+    pub tension_stuck: bool,
     /// [-] the winch reports a fault
     pub winch_fault: bool,
     /// [-] the offset stage reports a fault
@@ -58,6 +60,9 @@ pub struct Supervisor {
     overload_s: f32,
     slack_s: f32,
     break_s: f32,
+    /// [N] tension averaged over ~2 s: a broken tether reads zero plus sensor noise, which
+    /// the raw samples cross too often for a clean timer
+    tension_avg_n: Option<f32>,
     winch_fault_ticks: u32,
     offset_fault_ticks: u32,
     enter_s: f32,
@@ -80,6 +85,7 @@ impl Supervisor {
             overload_s: 0.0,
             slack_s: 0.0,
             break_s: 0.0,
+            tension_avg_n: None,
             winch_fault_ticks: 0,
             offset_fault_ticks: 0,
             enter_s: 0.0,
@@ -149,9 +155,14 @@ impl Supervisor {
             self.slack_s,
             matches!(tension_ok, Some(t) if t < c.tension_min_n),
         );
+        self.tension_avg_n = match (tension_ok, self.tension_avg_n) {
+            (Some(t), Some(avg)) => Some(avg + (t - avg) * (dt / 2.0).min(1.0)),
+            (Some(t), None) => Some(t),
+            (None, avg) => avg,
+        };
         self.break_s = tick(
             self.break_s,
-            matches!(tension_ok, Some(t) if t < c.break_tension_n),
+            tension_ok.is_some() && matches!(self.tension_avg_n, Some(t) if t < c.break_tension_n),
         );
         self.winch_fault_ticks = if h.winch_fault {
             self.winch_fault_ticks.saturating_add(1)
@@ -169,6 +180,7 @@ impl Supervisor {
             tug_stale: self.stale(h.tug_age_s, c.tug_timeout_s),
             pose_stale: self.stale(h.pose_age_s, c.pose_timeout_s),
             tension_stale: self.stale(h.tension_age_s, c.tension_timeout_s),
+            tension_stuck: h.tension_stuck,
             direction_stale: self.stale(h.direction_age_s, c.direction_timeout_s),
             winch_stale: self.stale(h.winch_age_s, c.winch_timeout_s),
             offset_stale: c.offset_enabled && self.stale(h.offset_age_s, c.offset_timeout_s),

@@ -1,7 +1,7 @@
 //! Plain data exchanged with the controller core: [`Inputs`] in, [`Outputs`] out.
 
 use crate::precheck::PrecheckReport;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use tst_hal::{
     OffsetReading, RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample,
     WinchReading,
@@ -10,7 +10,7 @@ use tst_hal::{
 /// Which device reads failed this tick.
 ///
 /// Where a flag is true the matching sample in [`Inputs`] holds the previous sample.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ReadErrors {
     /// [-] the clock read failed
     pub clock: bool,
@@ -29,7 +29,7 @@ pub struct ReadErrors {
 }
 
 /// Everything the controller reads in one tick.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Inputs {
     /// [µs] controller clock at this tick
     pub t_us: u64,
@@ -50,7 +50,7 @@ pub struct Inputs {
 }
 
 /// Controller mode.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Mode {
     /// Waiting for valid sensors and an initialised estimator; commands held at zero.
     #[default]
@@ -90,7 +90,7 @@ impl Mode {
 }
 
 /// Faults the supervisor has raised (true = active).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FaultFlags {
     /// [-] the clock went backwards (held for `safe_clear_s`)
     pub clock_backwards: bool,
@@ -102,6 +102,9 @@ pub struct FaultFlags {
     pub pose_stale: bool,
     /// [-] no good tension within `tension_timeout_s`
     pub tension_stale: bool,
+    /// [-] the load cell repeats the identical value for `tension_stuck_samples` samples
+    /// (a live cell always shows noise: the reading is frozen)
+    pub tension_stuck: bool,
     /// [-] no tether direction (sensor or pose-derived) within `direction_timeout_s`
     pub direction_stale: bool,
     /// [-] no good winch reading within `winch_timeout_s`
@@ -128,6 +131,7 @@ impl FaultFlags {
             || self.tug_stale
             || self.pose_stale
             || self.tension_stale
+            || self.tension_stuck
             || self.direction_stale
             || self.winch_stale
             || self.offset_stale
@@ -140,7 +144,7 @@ impl FaultFlags {
 }
 
 /// What the controller knows and decided this tick.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Telemetry {
     /// [s] controller time since the first tick
     pub t_s: f32,
@@ -195,7 +199,7 @@ pub struct Telemetry {
 }
 
 /// Commands and telemetry of one tick.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Outputs {
     /// [m/s] reel rate command, positive pays out; finite, within the winch limits
     pub reel_rate_cmd_m_s: f32,

@@ -157,6 +157,33 @@ pub struct ActuatorCommands {
     pub rejected: u32,
 }
 
+/// Faults the simulated drives' own monitors report (set by fault injection).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DriveFaults {
+    /// [-] the winch monitor flags a stall
+    pub winch_stalled: bool,
+    /// [-] the winch monitor flags a runaway
+    pub winch_runaway: bool,
+    /// [-] the offset stage flags each axis stuck
+    pub offset_stuck: [bool; 2],
+}
+
+/// Mutable access to the samples the devices will hand out next (for fault injection).
+pub struct Latest<'a> {
+    /// relative pose
+    pub pose: &'a mut hal::RelativePoseSample,
+    /// load cell
+    pub tension: &'a mut hal::TensionSample,
+    /// tether exit direction
+    pub direction: &'a mut hal::TetherDirectionSample,
+    /// tug ADCS
+    pub tug: &'a mut hal::TugAttitudeSample,
+    /// winch readback
+    pub winch: &'a mut hal::WinchReading,
+    /// offset readback
+    pub offset: &'a mut hal::OffsetReading,
+}
+
 /// The shared state behind every simulated device.
 #[derive(Debug)]
 pub struct Bench {
@@ -173,6 +200,10 @@ pub struct Bench {
     offset: Channel<hal::OffsetReading>,
     /// commands the drives hold
     pub commands: ActuatorCommands,
+    /// faults the drives' monitors report
+    pub drive_faults: DriveFaults,
+    /// [s] offset of the on-board time base from simulation time (a clock jump)
+    time_base_s: f64,
 }
 
 impl Bench {
@@ -207,6 +238,25 @@ impl Bench {
             winch: Channel::new(&every_tick, seed, 5),
             offset: Channel::new(&every_tick, seed, 6),
             commands: ActuatorCommands::default(),
+            drive_faults: DriveFaults::default(),
+            time_base_s: 0.0,
+        }
+    }
+
+    /// Shift the on-board time base (clock and every timestamp) by `dt_s` from now on.
+    pub fn shift_time_base(&mut self, dt_s: f64) {
+        self.time_base_s += dt_s;
+    }
+
+    /// The samples the devices hand out next, for fault injection.
+    pub fn latest_mut(&mut self) -> Latest<'_> {
+        Latest {
+            pose: &mut self.pose.latest,
+            tension: &mut self.tension.latest,
+            direction: &mut self.direction.latest,
+            tug: &mut self.tug.latest,
+            winch: &mut self.winch.latest,
+            offset: &mut self.offset.latest,
         }
     }
 
@@ -226,7 +276,7 @@ impl Bench {
         let tick = self.tick_s;
         self.now_s = t;
         let c = &self.cfg;
-        let stamp = t_us(t);
+        let stamp = t_us(t + self.time_base_s);
 
         if self.pose.due(t, tick) {
             let ch = &mut self.pose;
@@ -302,6 +352,8 @@ impl Bench {
                 faults: hal::WinchFaults {
                     at_min_stop: truth.at_min_stop,
                     at_max_stop: truth.at_max_stop,
+                    stalled: self.drive_faults.winch_stalled,
+                    runaway: self.drive_faults.winch_runaway,
                     ..hal::WinchFaults::default()
                 },
             };
@@ -313,7 +365,11 @@ impl Bench {
                 t_us: stamp,
                 u_m: quantize(truth.offset_m[0], q) as f32,
                 v_m: quantize(truth.offset_m[1], q) as f32,
-                faults: hal::OffsetFaults::default(),
+                faults: hal::OffsetFaults {
+                    u_stuck: self.drive_faults.offset_stuck[0],
+                    v_stuck: self.drive_faults.offset_stuck[1],
+                    not_homed: false,
+                },
             };
             self.offset.push(t, s);
         }
@@ -350,7 +406,8 @@ handle!(SimOffsetActuator, "Simulated offset stage.");
 
 impl hal::Clock for SimClock {
     fn now_us(&mut self) -> Result<u64, SimDeviceError> {
-        Ok(t_us(self.0.borrow().now_s))
+        let b = self.0.borrow();
+        Ok(t_us(b.now_s + b.time_base_s))
     }
 }
 impl hal::RelativePoseSensor for SimPoseSensor {

@@ -8,13 +8,16 @@
 //! - [`telemetry`], [`plots`]: the SPEC §6 outputs.
 #![deny(missing_docs)]
 
+pub mod analysis;
 pub mod compare;
 pub mod devices;
+pub mod faults;
 pub mod flight;
 pub mod integrate;
 pub mod invariants;
 pub mod model;
 pub mod plots;
+pub mod reduced;
 pub mod scenario;
 pub mod sim;
 pub mod telemetry;

@@ -22,6 +22,8 @@ struct Cli {
 enum Command {
     /// Run one scenario and write telemetry.csv, summary.json and plots.
     Run(RunArgs),
+    /// Find the towing equilibrium, linearise about it, print and write its modes.
+    Analyze(tst_sim::analysis::AnalyzeArgs),
     /// Run scenarios under hold, reel-only and offset-reel; write a table and overlay plots.
     Compare {
         /// scenario files (TOML)
@@ -179,6 +181,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => run(a),
+        Command::Analyze(a) => tst_sim::analysis::run_cli(&a),
         Command::Compare {
             scenarios,
             out,

@@ -77,6 +77,9 @@ pub struct ScenarioFile {
     /// optional settings of the flight controller that differ from the truth
     #[serde(default)]
     pub controller: Option<ControllerSection>,
+    /// injected faults (`[[faults]]`), see [`crate::faults`]
+    #[serde(default)]
+    pub faults: Vec<crate::faults::FaultSpec>,
 }
 
 /// `[controller]`: what the flight controller believes, where it differs from the truth.
@@ -95,6 +98,12 @@ pub enum ModelKind {
     /// the precise 3-D two-rigid-body model (SPEC §3)
     #[default]
     Full,
+    /// simplified: tug a mass point, debris rigid (SPEC §3.1)
+    PointRigid,
+    /// simplified: both mass points, the dumbbell (SPEC §3.1)
+    PointPoint,
+    /// simplified: both rigid, all motion in the orbital plane (SPEC §3.1)
+    Planar,
 }
 
 /// Integrator choice.
@@ -992,6 +1001,7 @@ fn validate(f: &ScenarioFile) -> R<()> {
     {
         check_inertia("controller.nominal_debris_inertia_kg_m2", j)?;
     }
+    crate::faults::validate(&f.faults, f.duration_s)?;
     let init = &f.initial;
     finite3("initial.system_rate_deg_s", &init.system_rate_deg_s)?;
     Ok(())

@@ -144,6 +144,7 @@ pub struct Simulation {
     devices: Devices,
     flight: Option<Box<dyn crate::flight::FlightComputer>>,
     last_outputs: Option<tst_controller::Outputs>,
+    faults: crate::faults::FaultInjector,
     /// integration counters so far
     pub stats: Stats,
 }
@@ -191,6 +192,7 @@ impl Simulation {
             devices,
             flight,
             last_outputs: None,
+            faults: crate::faults::FaultInjector::new(&scenario.file.faults, options.seed),
             stats: Stats::default(),
         })
     }
@@ -263,8 +265,18 @@ impl Simulation {
     /// Returns the telemetry row of this tick.
     pub fn step(&mut self) -> Result<Row, SimError> {
         let t = self.t;
+        self.faults.apply_model(t, &mut self.model);
+        if self.model.discrete.tether_broken {
+            self.model.sync_modes(&self.y);
+        }
         let (m, truth, rho) = measure(&self.model, t, &self.y);
-        self.bench.borrow_mut().sample(&truth);
+        {
+            let mut bench = self.bench.borrow_mut();
+            self.faults.apply_clock(t, &mut bench);
+            bench.sample(&truth);
+            self.faults
+                .apply_sensors(t, self.scenario.tick_s(), &self.model, &mut bench);
+        }
         let d = self.decide()?;
         self.model.set_commands(d.commands);
         let s = State::view(&self.y);
@@ -332,13 +344,23 @@ impl Simulation {
     /// Integrate from the current time to `t1`, stopping at thrust-schedule breakpoints.
     fn advance_to(&mut self, t1: f64) -> Result<(), SimError> {
         let mut t0 = self.t;
-        let breaks: Vec<f64> = self.model.params.thrust.breakpoints_in(t0, t1).collect();
-        for b in breaks.into_iter().chain(std::iter::once(t1)) {
+        // the next breakpoint is looked up afresh after each piece (no list is collected:
+        // the loop must not allocate); equal breakpoints would only add empty pieces
+        loop {
+            let b = self
+                .model
+                .params
+                .thrust
+                .breakpoints_in(t0, t1)
+                .fold(t1, f64::min);
             let st = self
                 .integrator
                 .advance(&mut self.model, t0, &mut self.y, b)?;
             self.stats += st;
             t0 = b;
+            if b >= t1 {
+                break;
+            }
         }
         normalize_quaternions(&mut self.y);
         self.t = t1;

@@ -24,6 +24,7 @@ pub struct Gravity {
 
 impl Gravity {
     /// [m/s²] acceleration at position `r` [m] in `N` (J2 about the `N` z axis).
+    #[inline]
     pub fn acceleration(&self, r: &Vector3<f64>) -> Vector3<f64> {
         if self.mu_m3_s2 == 0.0 {
             return Vector3::zeros();
@@ -44,6 +45,7 @@ impl Gravity {
     }
 
     /// [N·m] gravity-gradient torque `3μ/|r|⁵ (r_B × J r_B)` for body-frame position `r_b`.
+    #[inline]
     pub fn gravity_gradient_torque(
         &self,
         r_b: &Vector3<f64>,

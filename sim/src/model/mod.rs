@@ -174,20 +174,34 @@ impl Model {
 
     /// Attachment points, tether geometry and tension at state `y`.
     pub fn kinematics(&self, y: &StateVec) -> Kinematics {
+        let s = State::view(y);
+        let q_nb1 = UnitQuaternion::from_quaternion(s.q1);
+        let q_nb2 = UnitQuaternion::from_quaternion(s.q2);
+        let rates = self.offset_rates(&s);
+        self.kinematics_of(&s, &q_nb1, &q_nb2, rates)
+    }
+
+    /// [`Model::kinematics`] from a state view, its normalised attitudes and the offset
+    /// rates, so the right-hand side computes each of them once.
+    #[inline]
+    fn kinematics_of(
+        &self,
+        s: &State,
+        q_nb1: &UnitQuaternion<f64>,
+        q_nb2: &UnitQuaternion<f64>,
+        (offset_rate, tug_offset_rate): ([f64; 2], [f64; 2]),
+    ) -> Kinematics {
         let p = &self.params;
-        let mut s = State::view(y);
-        (s.offset_rate, s.tug_offset_rate) = self.offset_rates(&s);
-        let r_nb1 = rot(&s.q1);
-        let r_nb2 = rot(&s.q2);
+        let r_nb1 = q_nb1.to_rotation_matrix().into_inner();
+        let r_nb2 = q_nb2.to_rotation_matrix().into_inner();
         let p1_b1_m = p.tug_anchor_b1_m
             + p.tug_offset_axes_b1[0] * s.tug_offset[0]
             + p.tug_offset_axes_b1[1] * s.tug_offset[1];
         let p2_b2_m =
             p.anchor_b2_m + p.offset_axes_b2[0] * s.offset[0] + p.offset_axes_b2[1] * s.offset[1];
-        let p1_dot_b1 = p.tug_offset_axes_b1[0] * s.tug_offset_rate[0]
-            + p.tug_offset_axes_b1[1] * s.tug_offset_rate[1];
-        let p2_dot_b2 =
-            p.offset_axes_b2[0] * s.offset_rate[0] + p.offset_axes_b2[1] * s.offset_rate[1];
+        let p1_dot_b1 = p.tug_offset_axes_b1[0] * tug_offset_rate[0]
+            + p.tug_offset_axes_b1[1] * tug_offset_rate[1];
+        let p2_dot_b2 = p.offset_axes_b2[0] * offset_rate[0] + p.offset_axes_b2[1] * offset_rate[1];
         let big_p1 = s.r1 + r_nb1 * p1_b1_m;
         let big_p2 = s.r2 + r_nb2 * p2_b2_m;
         let v_p1 = s.v1 + r_nb1 * (s.w1.cross(&p1_b1_m) + p1_dot_b1);
@@ -227,14 +241,19 @@ impl Model {
 
     /// Tug ADCS torque [N·m] in `B1` at state `y` (zero when the ADCS is off).
     pub fn adcs_torque_b1(&self, y: &StateVec) -> Vector3<f64> {
+        let s = State::view(y);
+        self.adcs_torque(&s, &UnitQuaternion::from_quaternion(s.q1))
+    }
+
+    /// [`Model::adcs_torque_b1`] from a state view and its normalised tug attitude.
+    #[inline]
+    fn adcs_torque(&self, s: &State, q_nb1: &UnitQuaternion<f64>) -> Vector3<f64> {
         let Some(adcs) = &self.params.adcs else {
             return Vector3::zeros();
         };
-        let s = State::view(y);
-        let Some(frame) = OrbitalFrame::of_system(&self.params, y) else {
+        let Some(frame) = OrbitalFrame::of_state(&self.params, s) else {
             return Vector3::zeros();
         };
-        let q_nb1 = UnitQuaternion::from_quaternion(s.q1);
         let q_target = frame.q_no * adcs.q_ob1_target;
         // error rotation from target to body, shortest way round
         let mut q_e = q_target.inverse() * q_nb1;
@@ -247,6 +266,7 @@ impl Model {
     }
 
     /// [m/s] rates of the debris-side and tug-side offsets: rate-limited first-order servos.
+    #[inline]
     pub fn offset_rates(&self, s: &State) -> ([f64; 2], [f64; 2]) {
         let p = &self.params;
         let off = &p.offset;
@@ -327,6 +347,7 @@ pub struct OrbitalFrame {
 impl OrbitalFrame {
     /// The frame of a position/velocity pair; `None` when it is undefined (no orbit:
     /// μ = 0 or a degenerate state), in which case `O` is taken equal to `N`.
+    #[inline]
     pub fn from_rv(r: &Vector3<f64>, v: &Vector3<f64>, a: &Vector3<f64>) -> Option<Self> {
         let h = r.cross(v);
         let (rn, hn) = (r.norm(), h.norm());
@@ -347,13 +368,18 @@ impl OrbitalFrame {
     /// The orbital frame of the system centre of mass at state `y`; `N` itself (zero
     /// rate) when there is no orbit (μ = 0).
     pub fn of_system(p: &ModelParams, y: &StateVec) -> Option<Self> {
+        Self::of_state(p, &State::view(y))
+    }
+
+    /// [`OrbitalFrame::of_system`] from a state view.
+    #[inline]
+    fn of_state(p: &ModelParams, s: &State) -> Option<Self> {
         if p.gravity.mu_m3_s2 == 0.0 {
             return Some(Self {
                 q_no: UnitQuaternion::identity(),
                 omega_on_n: Vector3::zeros(),
             });
         }
-        let s = State::view(y);
         let m = p.tug.mass_kg + p.debris.mass_kg;
         let rc = (s.r1 * p.tug.mass_kg + s.r2 * p.debris.mass_kg) / m;
         let vc = (s.v1 * p.tug.mass_kg + s.v2 * p.debris.mass_kg) / m;
@@ -369,8 +395,13 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
 
     fn rhs(&self, t: f64, y: &StateVec) -> StateVec {
         let p = &self.params;
+        // every quantity below is computed once per evaluation (the view, both
+        // normalised attitudes, the offset rates) and shared by the terms that need it
         let s = State::view(y);
-        let k = self.kinematics(y);
+        let q_nb1 = UnitQuaternion::from_quaternion(s.q1);
+        let q_nb2 = UnitQuaternion::from_quaternion(s.q2);
+        let (off_rate, tug_off_rate) = self.offset_rates(&s);
+        let k = self.kinematics_of(&s, &q_nb1, &q_nb2, (off_rate, tug_off_rate));
         let f2_n = k.e_n * k.tension_n;
         let f1_n = -f2_n;
 
@@ -380,17 +411,19 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
         let a2 = p.gravity.acceleration(&s.r2) + f2_n / p.debris.mass_kg;
 
         // rotation: Euler's equations in body axes
-        let f1_b1 = k.r_nb1.transpose() * f1_n;
-        let f2_b2 = k.r_nb2.transpose() * f2_n;
-        let mut tau1 = k.p1_b1_m.cross(&f1_b1) + self.adcs_torque_b1(y);
+        let r_b1n = k.r_nb1.transpose();
+        let r_b2n = k.r_nb2.transpose();
+        let f1_b1 = r_b1n * f1_n;
+        let f2_b2 = r_b2n * f2_n;
+        let mut tau1 = k.p1_b1_m.cross(&f1_b1) + self.adcs_torque(&s, &q_nb1);
         let mut tau2 = k.p2_b2_m.cross(&f2_b2);
         if p.gravity.gravity_gradient {
             tau1 += p
                 .gravity
-                .gravity_gradient_torque(&(k.r_nb1.transpose() * s.r1), &p.tug.inertia_kg_m2);
+                .gravity_gradient_torque(&(r_b1n * s.r1), &p.tug.inertia_kg_m2);
             tau2 += p
                 .gravity
-                .gravity_gradient_torque(&(k.r_nb2.transpose() * s.r2), &p.debris.inertia_kg_m2);
+                .gravity_gradient_torque(&(r_b2n * s.r2), &p.debris.inertia_kg_m2);
         }
         let w1dot = p.tug.inertia_inv * (tau1 - s.w1.cross(&(p.tug.inertia_kg_m2 * s.w1)));
         let w2dot = p.debris.inertia_inv * (tau2 - s.w2.cross(&(p.debris.inertia_kg_m2 * s.w2)));
@@ -399,7 +432,6 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
 
         // actuators
         let len_acc = self.winch_accel(s.len_rate);
-        let (off_rate, tug_off_rate) = self.offset_rates(&s);
 
         let mut d = StateVec::zeros();
         State::write_derivative(

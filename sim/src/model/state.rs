@@ -106,6 +106,7 @@ pub struct Derivative {
 
 impl State {
     /// Read the state out of a flat vector (offset rates are zero: they are not state).
+    #[inline]
     pub fn view(y: &StateVec) -> Self {
         Self {
             r1: v3(y, idx::R1),
@@ -126,6 +127,7 @@ impl State {
     }
 
     /// Write the state into a flat vector.
+    #[inline]
     pub fn to_vec(&self) -> StateVec {
         let mut y = StateVec::zeros();
         let put3 = |y: &mut StateVec, i: usize, v: &Vector3<f64>| {
@@ -155,6 +157,7 @@ impl State {
     }
 
     /// Write a derivative into a flat vector.
+    #[inline]
     pub fn write_derivative(d: &mut StateVec, der: &Derivative) {
         let s = State {
             r1: der.v1,

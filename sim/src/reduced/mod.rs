@@ -202,7 +202,13 @@ impl Core {
 
     /// Unclipped Kelvin–Voigt force and the transmitted tension [N] for a span `ρ_t`, its
     /// rate, and the winch state; the tension is gated by the taut mode.
-    pub fn tether(&self, span_m: f64, span_rate_m_s: f64, len_m: f64, len_rate_m_s: f64) -> (f64, f64) {
+    pub fn tether(
+        &self,
+        span_m: f64,
+        span_rate_m_s: f64,
+        len_m: f64,
+        len_rate_m_s: f64,
+    ) -> (f64, f64) {
         let (kv, _) = tether_force(
             &self.params.tether,
             span_m,
@@ -402,12 +408,7 @@ pub fn to_spherical(r_o_m: &Vector3<f64>, v_o_m_s: &Vector3<f64>) -> [f64; 6] {
 /// equations of `docs/reduced_models.md` §2): rotating frame at rate `n`, tidal gravity to
 /// second order, and a generalised force from the force `f_o` [N] acting on the relative
 /// coordinate (tether plus the thrust share), divided by the reduced mass.
-pub fn translational_accel(
-    n: f64,
-    m_star: f64,
-    q: [f64; 6],
-    f_o_n: &Vector3<f64>,
-) -> [f64; 3] {
+pub fn translational_accel(n: f64, m_star: f64, q: [f64; 6], f_o_n: &Vector3<f64>) -> [f64; 3] {
     let [rho, th, ph, rd, thd, phd] = q;
     let [e_r, e_t, e_p] = spherical_basis(th, ph);
     let (st, ct) = th.sin_cos();

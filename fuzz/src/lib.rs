@@ -1,0 +1,17 @@
+//! Fuzz harnesses for the flight controller and the scenario loader.
+//!
+//! - [`controller`]: decodes the fuzz bytes into a sequence of [`Inputs`] (warm-started
+//!   from recorded closed-loop runs, then corrupted tick by tick) and checks every
+//!   [`Outputs`] with [`check::check_tick`];
+//! - [`loader`]: arbitrary bytes, and structured mutations of the shipped scenario text,
+//!   through `Scenario::from_toml_str`.
+//!
+//! Both panic on a violated property, which libFuzzer reports as a crash.
+
+pub mod check;
+pub mod controller;
+pub mod loader;
+pub mod tape;
+pub mod track;
+
+pub use tst_controller::{Inputs, Outputs};

@@ -1,0 +1,426 @@
+//! Injected faults, closed loop: for each fault the specified behaviour (docs/faults.md):
+//! detected within the stated time, the named mode entered, every command finite and
+//! inside actuator limits at every tick, tension below the working limit where physics
+//! allows, and recovery when the fault clears where recovery makes sense.
+
+use tst_sim::scenario::Scenario;
+use tst_sim::sim::{Policy, RunOptions, Simulation};
+use tst_tests::{constraint_violations, load};
+
+/// What a faulted run did.
+#[derive(Debug)]
+struct Report {
+    /// [s] first tick in Safe at or after the fault start
+    safe_at_s: Option<f64>,
+    /// [s] first tick in Safe before the fault (must be none)
+    safe_before_s: Option<f64>,
+    /// [s] first tick back out of Safe after the last Safe tick
+    left_safe_s: Option<f64>,
+    /// [N] peak tension after the fault start
+    peak_tension_n: f64,
+    /// final mode
+    final_mode: String,
+    /// stabilized at the end (SPEC §5 criterion held to the end)
+    stabilized_from_s: Option<f64>,
+    /// constraint violations (commands, travel, rates, lengths) — tension ones filtered out
+    command_violations: Vec<String>,
+    /// every command finite
+    commands_finite: bool,
+    /// [s] largest pose age the controller reported
+    max_pose_age_s: f32,
+    /// pose samples the estimator rejected
+    pose_rejected: u32,
+    /// fault flags raised at any tick (names)
+    flags_seen: Vec<&'static str>,
+}
+
+fn scenario_with(base: &str, duration_s: f64, faults_toml: &str) -> Scenario {
+    let text = std::fs::read_to_string(tst_tests::scenario_path(base)).unwrap();
+    let text = text.replace(
+        "duration_s = 900.0",
+        &format!("duration_s = {duration_s:.1}"),
+    );
+    Scenario::from_toml_str(&format!("{text}\n{faults_toml}\n")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run_fault(s: &Scenario, fault_start_s: f64) -> Report {
+    let mut sim = Simulation::new(
+        s,
+        RunOptions {
+            seed: 1,
+            policy: Policy::OffsetReel,
+        },
+    )
+    .unwrap();
+    let mut rows = Vec::new();
+    let (mut max_pose_age_s, mut pose_rejected) = (0.0f32, 0u32);
+    let mut flags_seen: Vec<&'static str> = Vec::new();
+    while !sim.finished() {
+        rows.push(sim.step().unwrap());
+        if let Some(o) = sim.last_outputs() {
+            max_pose_age_s = max_pose_age_s.max(o.telemetry.pose_age_s);
+            pose_rejected = o.telemetry.pose_rejected_count;
+            let f = o.telemetry.faults;
+            for (on, name) in [
+                (f.clock_backwards, "clock_backwards"),
+                (f.clock_read, "clock_read"),
+                (f.tug_stale, "tug_stale"),
+                (f.pose_stale, "pose_stale"),
+                (f.tension_stale, "tension_stale"),
+                (f.tension_stuck, "tension_stuck"),
+                (f.direction_stale, "direction_stale"),
+                (f.winch_stale, "winch_stale"),
+                (f.offset_stale, "offset_stale"),
+                (f.tension_overload, "tension_overload"),
+                (f.slack, "slack"),
+                (f.tether_break, "tether_break"),
+                (f.winch_fault, "winch_fault"),
+                (f.offset_fault, "offset_fault"),
+            ] {
+                if on && !flags_seen.contains(&name) {
+                    flags_seen.push(name);
+                }
+            }
+        }
+    }
+    let summary = tst_sim::sim::Summary::of(
+        s,
+        &RunOptions {
+            seed: 1,
+            policy: Policy::OffsetReel,
+        },
+        &rows,
+        &sim.stats,
+        0.0,
+    );
+    let safe_at_s = rows
+        .iter()
+        .find(|r| r.t >= fault_start_s && r.mode == "safe")
+        .map(|r| r.t);
+    let safe_before_s = rows
+        .iter()
+        .find(|r| r.t < fault_start_s && r.mode == "safe")
+        .map(|r| r.t);
+    let last_safe = rows.iter().rposition(|r| r.mode == "safe");
+    let left_safe_s = last_safe.and_then(|i| rows.get(i + 1)).map(|r| r.t);
+    let peak_tension_n = rows
+        .iter()
+        .filter(|r| r.t >= fault_start_s)
+        .map(|r| r.tension)
+        .fold(0.0, f64::max);
+    let command_violations = constraint_violations(s, &rows)
+        .into_iter()
+        .filter(|v| !v.contains("tension"))
+        .collect();
+    let commands_finite = rows
+        .iter()
+        .all(|r| r.cmd_reel_rate.is_finite() && r.cmd_off_u.is_finite() && r.cmd_off_v.is_finite());
+    Report {
+        safe_at_s,
+        safe_before_s,
+        left_safe_s,
+        peak_tension_n,
+        final_mode: summary.final_mode.clone(),
+        stabilized_from_s: summary.stabilization_time_s,
+        command_violations,
+        commands_finite,
+        max_pose_age_s,
+        pose_rejected,
+        flags_seen,
+    }
+}
+
+/// Common checks: commands finite and within limits at every tick, no Safe before the fault,
+/// tension below the working limit.
+fn common(name: &str, r: &Report) {
+    println!("{name}: {r:?}");
+    assert!(r.commands_finite, "{name}: non-finite command");
+    assert!(
+        r.command_violations.is_empty(),
+        "{name}: {:?}",
+        &r.command_violations[..r.command_violations.len().min(3)]
+    );
+    assert!(
+        r.safe_before_s.is_none(),
+        "{name}: Safe before the fault at {:?}",
+        r.safe_before_s
+    );
+    assert!(
+        r.peak_tension_n < 500.0,
+        "{name}: peak tension {} N",
+        r.peak_tension_n
+    );
+}
+
+fn detected_within(name: &str, r: &Report, start_s: f64, within_s: f64) {
+    let t = r
+        .safe_at_s
+        .unwrap_or_else(|| panic!("{name}: never entered Safe"));
+    assert!(
+        t - start_s <= within_s + 1e-6,
+        "{name}: Safe {:.1} s after the fault, allowed {within_s} s",
+        t - start_s
+    );
+}
+
+fn recovers(name: &str, r: &Report, by_s: f64) {
+    assert_eq!(r.final_mode, "stable", "{name}: final mode");
+    let t = r.stabilized_from_s.unwrap_or(f64::INFINITY);
+    assert!(
+        t <= by_s,
+        "{name}: stabilized again only from {t} s, expected by {by_s} s"
+    );
+}
+
+fn fault(kind: &str, start: f64, duration: Option<f64>, extra: &str) -> String {
+    let d = duration.map_or(String::new(), |d| format!("duration_s = {d:.1}\n"));
+    format!("[[faults]]\nkind = \"{kind}\"\nstart_s = {start:.1}\n{d}{extra}\n")
+}
+
+#[test]
+fn pose_dropout_of_60_s_during_detumble_is_ridden_through() {
+    let s = scenario_with(
+        "detumble.toml",
+        400.0,
+        &fault("pose-dropout", 30.0, Some(60.0), ""),
+    );
+    let r = run_fault(&s, 30.0);
+    common("pose dropout", &r);
+    assert!(
+        r.safe_at_s.is_none(),
+        "a 60 s dropout is within the pose timeout: no Safe"
+    );
+    assert!(
+        r.max_pose_age_s > 55.0,
+        "the dropout must show in the pose age ({} s)",
+        r.max_pose_age_s
+    );
+    recovers("pose dropout", &r, 200.0);
+}
+
+#[test]
+fn ten_percent_wild_pose_samples_are_rejected_and_the_record_case_still_stabilizes_in_time() {
+    let s = scenario_with(
+        "detumble.toml",
+        900.0,
+        &fault("pose-outliers", 0.0, None, "fraction = 0.1"),
+    );
+    let r = run_fault(&s, 0.0);
+    common("pose outliers", &r);
+    assert!(r.safe_at_s.is_none());
+    // 10% of 4500 samples are wild; nearly all must be rejected
+    assert!(r.pose_rejected > 300, "rejected {}", r.pose_rejected);
+    recovers("pose outliers", &r, 120.0);
+}
+
+#[test]
+fn a_frozen_tug_attitude_is_detected_within_1_2_s_and_the_loop_recovers() {
+    let s = scenario_with(
+        "detumble.toml",
+        600.0,
+        &fault("tug-attitude-frozen", 200.0, Some(20.0), ""),
+    );
+    let r = run_fault(&s, 200.0);
+    common("tug attitude frozen", &r);
+    detected_within("tug attitude frozen", &r, 200.0, 1.2);
+    assert!(r.flags_seen.contains(&"tug_stale"));
+    recovers("tug attitude frozen", &r, 400.0);
+}
+
+#[test]
+fn non_finite_values_in_every_sensor_keep_every_command_finite_and_in_limits() {
+    for (sensor, value) in [
+        ("tension", "nan"),
+        ("tension", "inf"),
+        ("tug-attitude", "nan"),
+        ("winch", "nan"),
+        ("winch", "neg-inf"),
+        ("offset", "nan"),
+        ("direction", "nan"),
+        ("pose", "nan"),
+        ("pose", "inf"),
+    ] {
+        let name = format!("non-finite {sensor} {value}");
+        let s = scenario_with(
+            "detumble.toml",
+            600.0,
+            &fault(
+                "non-finite",
+                200.0,
+                Some(10.0),
+                &format!("sensor = \"{sensor}\"\nvalue = \"{value}\""),
+            ),
+        );
+        let r = run_fault(&s, 200.0);
+        common(&name, &r);
+        match sensor {
+            // the controller cannot work without these: Safe within the sensor's timeout
+            "tension" | "tug-attitude" | "winch" | "offset" => {
+                detected_within(&name, &r, 200.0, 1.2)
+            }
+            // the direction falls back on the pose geometry; bad pose samples are rejected
+            _ => assert!(r.safe_at_s.is_none(), "{name}: Safe at {:?}", r.safe_at_s),
+        }
+        recovers(&name, &r, 400.0);
+    }
+}
+
+#[test]
+fn a_tension_bias_of_50_percent_does_not_destabilize_the_debris() {
+    let s = scenario_with(
+        "detumble.toml",
+        900.0,
+        &fault("tension-bias", 100.0, None, "factor = 1.5"),
+    );
+    let r = run_fault(&s, 100.0);
+    common("tension bias", &r);
+    assert!(r.safe_at_s.is_none());
+    recovers("tension bias", &r, 120.0);
+}
+
+#[test]
+fn a_stuck_load_cell_is_detected_within_2_5_s_and_the_loop_recovers() {
+    let s = scenario_with(
+        "detumble.toml",
+        600.0,
+        &fault("tension-stuck", 200.0, Some(30.0), ""),
+    );
+    let r = run_fault(&s, 200.0);
+    common("tension stuck", &r);
+    detected_within("tension stuck", &r, 200.0, 2.5);
+    assert!(r.flags_seen.contains(&"tension_stuck"));
+    recovers("tension stuck", &r, 450.0);
+}
+
+#[test]
+fn a_winch_stall_during_detumble_is_detected_within_1_s_and_the_loop_recovers() {
+    let s = scenario_with(
+        "detumble.toml",
+        600.0,
+        &fault("winch-stall", 20.0, Some(30.0), ""),
+    );
+    let r = run_fault(&s, 20.0);
+    common("winch stall", &r);
+    detected_within("winch stall", &r, 20.0, 1.0);
+    assert!(r.flags_seen.contains(&"winch_fault"));
+    recovers("winch stall", &r, 400.0);
+}
+
+#[test]
+fn a_winch_runaway_is_detected_within_1_s_and_the_loop_recovers_after_it() {
+    let s = scenario_with(
+        "detumble.toml",
+        700.0,
+        &fault("winch-runaway", 200.0, Some(20.0), "rate_m_s = 0.1"),
+    );
+    let r = run_fault(&s, 200.0);
+    common("winch runaway", &r);
+    detected_within("winch runaway", &r, 200.0, 1.0);
+    recovers("winch runaway", &r, 500.0);
+}
+
+#[test]
+fn a_stuck_offset_stage_is_detected_within_1_s_and_the_loop_recovers() {
+    let s = scenario_with(
+        "detumble.toml",
+        600.0,
+        &fault("offset-stuck", 25.0, Some(30.0), ""),
+    );
+    let r = run_fault(&s, 25.0);
+    common("offset stuck", &r);
+    detected_within("offset stuck", &r, 25.0, 1.0);
+    assert!(r.flags_seen.contains(&"offset_fault"));
+    recovers("offset stuck", &r, 400.0);
+}
+
+#[test]
+fn one_dead_offset_axis_is_detected_within_1_s() {
+    let s = scenario_with(
+        "detumble.toml",
+        600.0,
+        &fault("offset-axis-dead", 25.0, None, "axis = 1"),
+    );
+    let r = run_fault(&s, 25.0);
+    common("offset axis dead", &r);
+    detected_within("offset axis dead", &r, 25.0, 1.0);
+}
+
+#[test]
+fn a_20_s_thrust_cut_slackens_the_tether_and_the_snatch_stays_below_the_working_limit() {
+    let s = scenario_with(
+        "detumble.toml",
+        700.0,
+        &fault("thrust-scale", 200.0, Some(20.0), "factor = 0.0"),
+    );
+    let r = run_fault(&s, 200.0);
+    common("thrust cut", &r);
+    recovers("thrust cut", &r, 500.0);
+}
+
+#[test]
+fn a_snatch_load_of_five_times_the_thrust_is_held_below_the_working_limit() {
+    let s = scenario_with(
+        "detumble.toml",
+        700.0,
+        &fault("thrust-scale", 200.0, Some(60.0), "factor = 5.0"),
+    );
+    let r = run_fault(&s, 200.0);
+    common("snatch", &r);
+    recovers("snatch", &r, 500.0);
+}
+
+#[test]
+fn a_tether_break_is_detected_within_2_s_and_safe_is_held() {
+    let s = scenario_with(
+        "detumble.toml",
+        400.0,
+        &fault("tether-break", 200.0, None, ""),
+    );
+    let r = run_fault(&s, 200.0);
+    common("tether break", &r);
+    detected_within("tether break", &r, 200.0, 2.0);
+    assert!(
+        r.flags_seen.contains(&"slack"),
+        "loss of tension is reported first"
+    );
+    assert!(
+        r.flags_seen.contains(&"tether_break"),
+        "then classified as a break"
+    );
+    assert_eq!(r.final_mode, "safe", "a broken tether never recovers");
+}
+
+#[test]
+fn a_clock_jumping_back_5_s_is_detected_at_once_and_the_loop_recovers() {
+    let s = scenario_with(
+        "detumble.toml",
+        600.0,
+        &fault("clock-jump", 200.0, None, "jump_s = -5.0"),
+    );
+    let r = run_fault(&s, 200.0);
+    common("clock jump", &r);
+    detected_within("clock jump", &r, 200.0, 0.2);
+    assert!(r.flags_seen.contains(&"clock_backwards"));
+    recovers("clock jump", &r, 400.0);
+}
+
+#[test]
+fn debris_inertia_30_percent_off_the_nominal_still_stabilizes_within_120_s() {
+    let mut s = load("detumble.toml");
+    let j = s.file.debris.inertia_kg_m2.map(|r| r.map(|x| x * 1.3));
+    s.file.controller = Some(tst_sim::scenario::ControllerSection {
+        nominal_debris_inertia_kg_m2: Some(j),
+    });
+    let r = run_fault(&s, 0.0);
+    common("inertia +30%", &r);
+    assert!(r.safe_at_s.is_none());
+    recovers("inertia +30%", &r, 120.0);
+    let mut s = load("detumble.toml");
+    let j = s.file.debris.inertia_kg_m2.map(|r| r.map(|x| x * 0.7));
+    s.file.controller = Some(tst_sim::scenario::ControllerSection {
+        nominal_debris_inertia_kg_m2: Some(j),
+    });
+    let r = run_fault(&s, 0.0);
+    common("inertia -30%", &r);
+    recovers("inertia -30%", &r, 120.0);
+}
