@@ -49,6 +49,7 @@ struct Memory {
     offset_u_m: f32,
     offset_v_m: f32,
     offset_fault: bool,
+    offset_stuck: [bool; 2],
     reel_cmd_m_s: f32,
     offset_cmd_u_m: f32,
     offset_cmd_v_m: f32,
@@ -169,7 +170,7 @@ impl Controller {
 
         let ts = inputs.tension;
         // A live load cell always shows noise; bit-identical new samples mean a frozen
-        // reading, which must not pass for a fresh one.
+        // reading: a fault of its own (the value still feeds the overload and slack checks).
         if !re.tension && self.mem.tension_last_t_us != Some(ts.t_us) {
             self.mem.tension_last_t_us = Some(ts.t_us);
             let same = ts.tension_n.to_bits() == self.mem.tension_last_raw.to_bits();
@@ -183,7 +184,6 @@ impl Controller {
         let tension_stuck =
             c.tension_stuck_samples > 0 && self.mem.tension_repeats >= c.tension_stuck_samples;
         if !re.tension
-            && !tension_stuck
             && ts.valid
             && ts.tension_n.is_finite()
             && ts.tension_n > -10.0
@@ -230,6 +230,7 @@ impl Controller {
             self.mem.offset_u_m = orr.u_m;
             self.mem.offset_v_m = orr.v_m;
             self.mem.offset_fault = orr.faults.any_fault();
+            self.mem.offset_stuck = [orr.faults.u_stuck, orr.faults.v_stuck];
         }
         let offset_fresh =
             matches!(age_s(now, self.mem.offset_good_us), Some(a) if a <= c.offset_timeout_s);
@@ -387,15 +388,48 @@ impl Controller {
                 dtm = self.reel_law.modulation_n(&omega_rel_b2, &p2_b2, &e);
                 let (off, td) = self.offset_law.target(&omega_rel_b2, &e, t);
                 tau_d = td;
-                off
+                if self.supervisor.offset_degraded() && c.offset_enabled {
+                    let usable = [!self.mem.offset_stuck[0], !self.mem.offset_stuck[1]];
+                    self.offset_law
+                        .solve_masked(&td, &e, t, usable, (u_now, v_now))
+                } else {
+                    off
+                }
             }
             _ => (0.0, 0.0),
         };
+        // A stuck axis is never driven: its target is where it stands, in every mode, so the
+        // command (and the reel feed-forward built on it) matches what the stage does.
+        let off_target = (
+            if self.mem.offset_stuck[0] && offset_fresh {
+                u_now
+            } else {
+                off_target.0
+            },
+            if self.mem.offset_stuck[1] && offset_fresh {
+                v_now
+            } else {
+                off_target.1
+            },
+        );
         let prev_step = (self.mem.offset_step_u_m, self.mem.offset_step_v_m);
-        // Safe heads straight back to zero (rate limit only); elsewhere the command is also
+        // Safe holds the anchor where it is: with the winch or a sensor in doubt, a moving
+        // anchor would change the span the reel may not follow. Elsewhere the command is
         // acceleration-limited so the reel can follow the span rate it causes.
         let off_cmd = if mode == Mode::Safe {
-            self.offset_law.limit(prev_off, off_target)
+            let hold = (
+                if self.mem.offset_stuck[0] && offset_fresh {
+                    u_now
+                } else {
+                    prev_off.0
+                },
+                if self.mem.offset_stuck[1] && offset_fresh {
+                    v_now
+                } else {
+                    prev_off.1
+                },
+            );
+            self.offset_law.limit(prev_off, hold)
         } else {
             self.offset_law
                 .limit_smooth(prev_off, prev_step, off_target)

@@ -131,6 +131,49 @@ impl OffsetLaw {
         }
     }
 
+    /// [m] like [`OffsetLaw::solve`] with only the axes in `usable`; an unusable axis stays
+    /// at `held` and its (fixed) contribution is taken out of the desired torque first.
+    pub fn solve_masked(
+        &self,
+        tau_d_b2_n_m: &Vector3<f32>,
+        e_b2: &Vector3<f32>,
+        tension_n: f32,
+        usable: [bool; 2],
+        held: (f32, f32),
+    ) -> (f32, f32) {
+        match usable {
+            [true, true] => return self.solve(tau_d_b2_n_m, e_b2, tension_n),
+            [false, false] => return held,
+            _ => {}
+        }
+        let t = if tension_n.is_finite() {
+            tension_n.max(0.0)
+        } else {
+            0.0
+        };
+        let Some(e) = normalize(*e_b2) else {
+            return held;
+        };
+        let cu = self.axis_u_b2.cross(&e) * t;
+        let cv = self.axis_v_b2.cross(&e) * t;
+        let t_reg = self.regularisation * t.max(1.0);
+        let lambda = t_reg * t_reg;
+        let one = |c: &Vector3<f32>, fixed: Vector3<f32>| {
+            let r = c.dot(&(tau_d_b2_n_m - fixed));
+            let x = r / (c.dot(c) + lambda);
+            if x.is_finite() {
+                x
+            } else {
+                0.0
+            }
+        };
+        if usable[0] {
+            (one(&cu, cv * held.1), held.1)
+        } else {
+            (held.0, one(&cv, cu * held.0))
+        }
+    }
+
     /// [m] clamp `target` to the travel and rate-limit it against `prev` (both axes).
     pub fn limit(&self, prev: (f32, f32), target: (f32, f32)) -> (f32, f32) {
         let lim = |p: f32, t: f32| {

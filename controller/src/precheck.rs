@@ -184,7 +184,7 @@ pub fn precheck(
     }
 
     let k_pend = t * a2_len;
-    let energy = 0.5 * w_perp.dot(&(j * w_perp)) + k_pend * (1.0 - libm::cosf(theta0));
+    let energy = 0.5 * w_perp.dot(&(j * w_perp)) + k_pend * (1.0 - crate::math::sin_cos(theta0).1);
     rep.energy_j = energy;
     let omega_a0 = libm::sqrtf(2.0 * energy.max(0.0) / j_swing);
 
@@ -202,11 +202,13 @@ pub fn precheck(
     };
 
     // Capture: first swing from θ0 toward π. Offset work ∫τ|cos θ|dθ ≤ 2τ, minus the half
-    // torque lost while ramping; reel work η·2|a2|ΔT_up with η = 1/4 (tension tracking
+    // torque lost while ramping; reel work η·2|a2|ΔT with η = 1/4 (tension tracking
     // about one half at the pendulum frequency, times one half for the k_E-limited rise).
     let ramp_angle = (omega_a0 * t_ramp).min(core::f32::consts::FRAC_PI_2);
     let w_off = tau_off * (2.0 - 0.5 * ramp_angle);
-    let w_mod = 0.25 * 2.0 * a2_len * dt_up;
+    // The thrust fixes the mean tension, so a swing above it must be paid back below it:
+    // the usable modulation is the smaller of the two rooms.
+    let w_mod = 0.25 * 2.0 * a2_len * dt_up.min(dt_dn);
     let capture = 2.0 * k_pend + w_off + w_mod;
     rep.capture_energy_j = capture;
     rep.capturable = energy < capture;
@@ -378,7 +380,7 @@ impl Stage {
         } else if phi < 1.0e-4 {
             1.0
         } else {
-            (libm::sinf(phi) / phi).clamp(0.0, 1.0)
+            (crate::math::sin_cos(phi).0 / phi).clamp(0.0, 1.0)
         }
     }
 }
@@ -423,7 +425,8 @@ impl Tumble {
 /// moment `j` (kg·m²): `∫ J dω / τ(ω)`, midpoint rule on a fixed grid.
 fn spin_down_time_s(j_kg_m2: f32, omega0: f32, omega1: f32, tumble: &Tumble) -> f32 {
     const STEPS: u16 = 32;
-    if !(omega0 > omega1) {
+    // NaN-safe: only a finite, positive span is integrated
+    if omega0.is_nan() || omega1.is_nan() || omega0 <= omega1 {
         return 0.0;
     }
     let h = (omega0 - omega1) / f32::from(STEPS);
@@ -431,7 +434,7 @@ fn spin_down_time_s(j_kg_m2: f32, omega0: f32, omega1: f32, tumble: &Tumble) -> 
     for i in 0..STEPS {
         let w = omega1 + (f32::from(i) + 0.5) * h;
         let tau = tumble.torque_n_m(w);
-        if !(tau > 0.0) {
+        if tau.is_nan() || tau <= 0.0 {
             return NEVER_S;
         }
         t += j_kg_m2 * h / tau;

@@ -63,6 +63,11 @@ pub struct Supervisor {
     /// [N] tension averaged over ~2 s: a broken tether reads zero plus sensor noise, which
     /// the raw samples cross too often for a clean timer
     tension_avg_n: Option<f32>,
+    /// [-] an offset-stage fault has been acknowledged: the controller works on with the
+    /// axes that still move (degraded), until the stage reports healthy again
+    offset_ack: bool,
+    /// [s] time in Safe with the offset fault as the only fault
+    offset_only_s: f32,
     winch_fault_ticks: u32,
     offset_fault_ticks: u32,
     enter_s: f32,
@@ -86,6 +91,8 @@ impl Supervisor {
             slack_s: 0.0,
             break_s: 0.0,
             tension_avg_n: None,
+            offset_ack: false,
+            offset_only_s: 0.0,
             winch_fault_ticks: 0,
             offset_fault_ticks: 0,
             enter_s: 0.0,
@@ -109,6 +116,11 @@ impl Supervisor {
     /// [s] time in the current mode.
     pub fn mode_time_s(&self) -> f32 {
         self.mode_time_s
+    }
+
+    /// [-] an offset-stage fault was acknowledged: work on with the axes that still move.
+    pub fn offset_degraded(&self) -> bool {
+        self.offset_ack
     }
 
     /// [-] active faults.
@@ -172,6 +184,7 @@ impl Supervisor {
         self.offset_fault_ticks = if h.offset_fault {
             self.offset_fault_ticks.saturating_add(1)
         } else {
+            self.offset_ack = false;
             0
         };
         FaultFlags {
@@ -189,7 +202,7 @@ impl Supervisor {
             tether_break: self.break_s >= c.break_timeout_s,
             // Two ticks of debounce against a single corrupted status word.
             winch_fault: self.winch_fault_ticks >= 2,
-            offset_fault: c.offset_enabled && self.offset_fault_ticks >= 2,
+            offset_fault: c.offset_enabled && self.offset_fault_ticks >= 2 && !self.offset_ack,
         }
     }
 
@@ -212,10 +225,27 @@ impl Supervisor {
         self.faults = self.evaluate_faults(h);
         let c = self.config;
         if self.faults.any() {
+            // An offset fault alone is held in Safe for `safe_clear_s`, then acknowledged:
+            // the laws go on with the axes that still move (see `offset_degraded`).
+            let only_offset = self.faults
+                == FaultFlags {
+                    offset_fault: true,
+                    ..FaultFlags::default()
+                };
+            self.offset_only_s = if only_offset {
+                self.offset_only_s + dt
+            } else {
+                0.0
+            };
+            if only_offset && self.offset_only_s >= c.safe_clear_s {
+                self.offset_ack = true;
+                self.offset_only_s = 0.0;
+            }
             self.enter(Mode::Safe);
             self.clear_s = 0.0;
             return self.mode;
         }
+        self.offset_only_s = 0.0;
         match self.mode {
             Mode::Safe => {
                 self.clear_s += dt;

@@ -89,8 +89,11 @@ fn sustained_slack_and_tether_break_send_the_controller_to_safe() {
             i.direction.valid = false;
         }
     });
-    assert!(safe_with(&outs, 39.0, |f| f.slack));
-    assert!(!safe_with(&outs, 0.0, |f| f.slack) || first(&outs, Mode::Safe).unwrap() >= 39.9);
+    // loss of tension is a fault after slack_timeout_s (1.5 s), and is classified as a
+    // break after break_timeout_s (30 s) of the averaged tension near zero
+    let safe_at = first(&outs, Mode::Safe).unwrap();
+    assert!((31.4..=32.2).contains(&safe_at), "Safe at {safe_at} s");
+    assert!(safe_with(&outs, 31.0, |f| f.slack));
     assert!(safe_with(&outs, 60.0, |f| f.tether_break));
 }
 
@@ -130,18 +133,19 @@ fn a_60_s_pose_dropout_is_ridden_through_but_90_s_is_a_fault() {
 }
 
 #[test]
-fn safe_drives_offset_to_zero_at_the_rate_limit_and_recovers_to_standby() {
+fn safe_holds_the_offset_stops_the_reel_and_recovers_to_standby() {
     let outs = run(70.0, |t, i| {
         i.winch.faults.driver_fault = (20.0..30.0).contains(&t)
     });
     let safe_at = first(&outs, Mode::Safe).unwrap();
     let k = (safe_at * 10.0) as usize;
+    // Safe holds the anchor where it was (a moving anchor changes the span the stopped reel
+    // would not follow) and brings the reel to rest within its acceleration limit.
+    let held = outs[k].offset_cmd_u_m;
     for w in outs[k..300].windows(2) {
-        assert!(w[1].offset_cmd_u_m.abs() <= w[0].offset_cmd_u_m.abs() + 1e-7);
-        assert!((w[1].offset_cmd_u_m - w[0].offset_cmd_u_m).abs() <= 0.01 + 1e-6);
+        assert_eq!(w[1].offset_cmd_u_m, held);
         assert!((w[1].reel_rate_cmd_m_s - w[0].reel_rate_cmd_m_s).abs() <= 0.05 + 1e-6);
     }
-    assert_eq!(outs[299].offset_cmd_u_m, 0.0);
     assert_eq!(outs[299].reel_rate_cmd_m_s, 0.0);
     // Fault gone at 30 s; 5 s clear → Standby, then Check again.
     assert!(outs[340..]

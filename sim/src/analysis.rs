@@ -398,7 +398,8 @@ fn modes(lin: &Linearisation, a: &A) -> Vec<(Mode, bool)> {
     let dofs = dofs(lin);
     // (eigenvalue, energy share per degree of freedom, best (dof, share)) for one of each
     // conjugate pair
-    let mut tagged: Vec<(Complex<f64>, Vec<f64>, (usize, f64))> = Vec::new();
+    type Tagged = (Complex<f64>, Vec<f64>, (usize, f64));
+    let mut tagged: Vec<Tagged> = Vec::new();
     for lam in eig.iter().filter(|l| l.im >= 0.0) {
         let v = eigenvector(a, *lam);
         let energy: Vec<f64> = dofs

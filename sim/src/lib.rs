@@ -16,6 +16,8 @@ pub mod flight;
 pub mod integrate;
 pub mod invariants;
 pub mod model;
+pub mod montecarlo;
+pub mod pil;
 pub mod plots;
 pub mod reduced;
 pub mod scenario;

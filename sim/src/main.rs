@@ -36,6 +36,10 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Run a Monte Carlo campaign of a scenario with its [dispersions], in parallel.
+    Montecarlo(tst_sim::montecarlo::MontecarloArgs),
+    /// Merge the outputs of the shards of a Monte Carlo campaign into one.
+    Merge(tst_sim::montecarlo::MergeArgs),
     /// Load and validate a scenario file without running it.
     Check {
         /// scenario file (TOML)
@@ -65,6 +69,9 @@ struct RunArgs {
     /// no progress bar
     #[arg(long, short)]
     quiet: bool,
+    /// close the loop through this firmware ELF on QEMU (processor in the loop)
+    #[arg(long, value_name = "FIRMWARE_ELF")]
+    pil: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -87,14 +94,18 @@ fn run(args: RunArgs) -> Result<(), String> {
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(scenario.name()));
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let sim = Simulation::new(
-        &scenario,
-        RunOptions {
-            seed: args.seed,
-            policy: args.policy,
+    let options = RunOptions {
+        seed: args.seed,
+        policy: args.policy,
+    };
+    let (sim, pil_stats) = match &args.pil {
+        None => (Simulation::new(&scenario, options), None),
+        Some(elf) => match tst_sim::pil::simulation(&scenario, options, elf, &Default::default()) {
+            Ok((sim, stats)) => (Ok(sim), Some(stats)),
+            Err(e) => (Err(e), None),
         },
-    )
-    .map_err(|e| e.to_string())?;
+    };
+    let sim = sim.map_err(|e| e.to_string())?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -149,6 +160,9 @@ fn run(args: RunArgs) -> Result<(), String> {
         "  peak anchor angle {:.1}°, tension after 10 s in [{:.2}, {:.2}] N, slack {:.1} s, min separation {:.2} m",
         s.peak_anchor_angle_deg, s.min_tension_after_10s_n, s.max_tension_after_10s_n, s.slack_s, s.min_separation_m
     );
+    if let Some(p) = pil_stats {
+        println!("{}", p.borrow().summary());
+    }
     println!("  wrote {}", out.display());
     Ok(())
 }
@@ -187,6 +201,8 @@ fn main() -> ExitCode {
             out,
             seed,
         } => compare(&scenarios, &out, seed),
+        Command::Montecarlo(a) => tst_sim::montecarlo::montecarlo_cli(a),
+        Command::Merge(a) => tst_sim::montecarlo::merge_cli(a),
         Command::Check { scenario } => Scenario::load(&scenario)
             .map(|s| println!("{}: ok", s.name()))
             .map_err(|e| e.to_string()),

@@ -80,6 +80,9 @@ pub struct ScenarioFile {
     /// injected faults (`[[faults]]`), see [`crate::faults`]
     #[serde(default)]
     pub faults: Vec<crate::faults::FaultSpec>,
+    /// Monte Carlo dispersions (`[dispersions]`), see [`crate::montecarlo`]
+    #[serde(default)]
+    pub dispersions: Option<crate::montecarlo::Dispersions>,
 }
 
 /// `[controller]`: what the flight controller believes, where it differs from the truth.
@@ -1002,6 +1005,9 @@ fn validate(f: &ScenarioFile) -> R<()> {
         check_inertia("controller.nominal_debris_inertia_kg_m2", j)?;
     }
     crate::faults::validate(&f.faults, f.duration_s)?;
+    if let Some(d) = &f.dispersions {
+        crate::montecarlo::validate_dispersions(d)?;
+    }
     let init = &f.initial;
     finite3("initial.system_rate_deg_s", &init.system_rate_deg_s)?;
     Ok(())

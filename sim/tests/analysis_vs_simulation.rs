@@ -4,6 +4,20 @@
 
 mod common;
 
+/// Scenario text edits that fail loudly: a pattern missing from the file (the scenario
+/// changed) must not leave the test running on the unedited scenario.
+trait Edit {
+    /// `self` with the one occurrence of `from` replaced by `to`.
+    fn edit(&self, from: &str, to: &str) -> String;
+}
+
+impl Edit for str {
+    fn edit(&self, from: &str, to: &str) -> String {
+        assert!(self.contains(from), "scenario text lacks {from:?}");
+        self.replacen(from, to, 1)
+    }
+}
+
 use tst_sim::analysis::{analyze, Analysis, AnchorSide, Configuration, Mode};
 use tst_sim::model::idx;
 use tst_sim::scenario::Scenario;
@@ -13,8 +27,8 @@ use tst_sim::telemetry::Row;
 /// The scenario of record at small amplitude, lasting `duration_s`.
 fn small_amplitude(duration_s: f64, rate_deg_s: &str, extra_debris: &str) -> Scenario {
     let text = common::text("detumble.toml")
-        .replace("duration_s = 900.0", &format!("duration_s = {duration_s}"))
-        .replace(
+        .edit("duration_s = 900.0", &format!("duration_s = {duration_s}"))
+        .edit(
             "initial_rate_deg_s = [0.3, 4.0, -2.0]",
             &format!("initial_rate_deg_s = {rate_deg_s}\n{extra_debris}"),
         );

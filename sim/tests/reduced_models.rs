@@ -3,6 +3,20 @@
 
 mod common;
 
+/// Scenario text edits that fail loudly: a pattern missing from the file (the scenario
+/// changed) must not leave the test running on the unedited scenario.
+trait Edit {
+    /// `self` with the one occurrence of `from` replaced by `to`.
+    fn edit(&self, from: &str, to: &str) -> String;
+}
+
+impl Edit for str {
+    fn edit(&self, from: &str, to: &str) -> String {
+        assert!(self.contains(from), "scenario text lacks {from:?}");
+        self.replacen(from, to, 1)
+    }
+}
+
 use nalgebra::{SVector, UnitQuaternion, Vector3};
 use tst_sim::integrate::{Integrator, OdeSystem, Rk4};
 use tst_sim::model::{Model, State, StateVec, N_EVENTS};
@@ -23,11 +37,11 @@ const STEP_S: f64 = 0.02;
 /// of the plane; `edit` applies the limit.
 fn small_amplitude(edit: impl Fn(String) -> String) -> Scenario {
     let text = common::text("detumble.toml")
-        .replace(
+        .edit(
             "initial_rate_deg_s = [0.3, 4.0, -2.0]",
             "initial_rate_deg_s = [0.01, 0.2, -0.1]",
         )
-        .replace(
+        .edit(
             "[offset]\naxes_b2",
             "[initial]\nsystem_rate_deg_s = [0.02, 0.0, 0.05]\n\n[offset]\naxes_b2",
         );
@@ -256,7 +270,7 @@ fn embedding_and_projection_are_inverse_for_every_model() {
 #[test]
 fn embedded_state_has_the_reduced_models_span_and_tension_in_the_full_model() {
     let s = small_amplitude(|t| {
-        t.replace(
+        t.edit(
             "anchor_b1_m = [-1.0, 0.0, 0.0]",
             "anchor_b1_m = [0.0, 0.0, 0.0]",
         )
@@ -320,11 +334,11 @@ fn dumbbell_started_slack_becomes_taut_exactly_when_the_span_reaches_the_length(
 #[test]
 fn point_point_follows_the_full_model_with_both_levers_vanishing_over_one_orbit() {
     let s = small_amplitude(|t| {
-        t.replace(
+        t.edit(
             "anchor_b1_m = [-1.0, 0.0, 0.0]",
             "anchor_b1_m = [0.0, 0.0, 0.0]",
         )
-        .replace(
+        .edit(
             "anchor_b2_m = [1.2, 0.0, 0.0]",
             "anchor_b2_m = [0.0, 0.0, 0.0]",
         )
@@ -344,7 +358,7 @@ fn point_point_follows_the_full_model_with_both_levers_vanishing_over_one_orbit(
 #[test]
 fn point_rigid_follows_the_full_model_with_a_vanishing_tug_lever_over_one_orbit() {
     let s = small_amplitude(|t| {
-        t.replace(
+        t.edit(
             "anchor_b1_m = [-1.0, 0.0, 0.0]",
             "anchor_b1_m = [0.0, 0.0, 0.0]",
         )
@@ -375,15 +389,15 @@ fn planar_follows_the_full_model_from_planar_initial_conditions_over_one_orbit()
     // in-plane rates only, principal z axes (the products of inertia coupling z to x, y
     // removed; J_xy may stay)
     let s = small_amplitude(|t| {
-        t.replace(
+        t.edit(
             "initial_rate_deg_s = [0.01, 0.2, -0.1]",
             "initial_rate_deg_s = [0.0, 0.0, -0.1]",
         )
-        .replace(
+        .edit(
             "system_rate_deg_s = [0.02, 0.0, 0.05]",
             "system_rate_deg_s = [0.0, 0.0, 0.05]",
         )
-        .replace(
+        .edit(
             "[[900.0, 12.0, -8.0], [12.0, 1300.0, 5.0], [-8.0, 5.0, 1100.0]]",
             "[[900.0, 12.0, 0.0], [12.0, 1300.0, 0.0], [0.0, 0.0, 1100.0]]",
         )

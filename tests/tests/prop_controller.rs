@@ -8,8 +8,8 @@
 //! clock repeated, going backwards, jumping or failing to read; device read errors;
 //! validity and fault flags; NaN, ±inf, ±MAX, subnormal, raw-bit or perturbed values in
 //! any field; sample timestamps at 0, `u64::MAX`, far in the past or in the future; and
-//! sometimes a stretch of clean recorded ticks first. 100,000 cases, about 1.3 million
-//! controller steps (docs/fuzzing_and_coverage.md gives the measured numbers).
+//! sometimes a stretch of clean recorded ticks first. 100,000 cases, about 5 million
+//! controller steps (about 50 per case; docs/fuzzing_and_coverage.md has the numbers).
 //!
 //! Checked on every tick (see [`check_tick`] for the one documented exception):
 //! reel rate finite and within `±winch_max_rate_m_s`; its change per tick within
@@ -106,7 +106,11 @@ fn telemetry_finite(t: &Telemetry) -> Result<(), String> {
         &p.alpha_max_rad_s2,
         &p.alpha_max_working_limit_rad_s2,
     ];
-    if scalars.iter().chain(arrays.into_iter().flatten()).all(|x| x.is_finite()) {
+    if scalars
+        .iter()
+        .chain(arrays.into_iter().flatten())
+        .all(|x| x.is_finite())
+    {
         Ok(())
     } else {
         Err(format!("non-finite telemetry: {t:?}"))
@@ -483,12 +487,7 @@ proptest! {
 fn the_recorded_runs_reach_check_detumble_and_stable() {
     use tst_controller::Mode;
     let t = &tracks()[0];
-    let modes: Vec<Mode> = t
-        .snaps
-        .iter()
-        .skip(1)
-        .map(|s| s.prev.mode)
-        .collect();
+    let modes: Vec<Mode> = t.snaps.iter().skip(1).map(|s| s.prev.mode).collect();
     assert!(modes.contains(&Mode::Detumble), "{modes:?}");
     assert!(modes.contains(&Mode::Stable), "{modes:?}");
     assert!(t.inputs.len() == TRACK_TICKS);

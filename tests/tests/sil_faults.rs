@@ -26,6 +26,8 @@ struct Report {
     command_violations: Vec<String>,
     /// every command finite
     commands_finite: bool,
+    /// [deg/s] ω⊥ at the end
+    final_w_perp_deg_s: f64,
     /// [s] largest pose age the controller reported
     max_pose_age_s: f32,
     /// pose samples the estimator rejected
@@ -124,6 +126,7 @@ fn run_fault(s: &Scenario, fault_start_s: f64) -> Report {
         stabilized_from_s: summary.stabilization_time_s,
         command_violations,
         commands_finite,
+        final_w_perp_deg_s: summary.final_w_perp_deg_s,
         max_pose_age_s,
         pose_rejected,
         flags_seen,
@@ -334,15 +337,27 @@ fn a_stuck_offset_stage_is_detected_within_1_s_and_the_loop_recovers() {
 }
 
 #[test]
-fn one_dead_offset_axis_is_detected_within_1_s() {
-    let s = scenario_with(
-        "detumble.toml",
-        600.0,
-        &fault("offset-axis-dead", 25.0, None, "axis = 1"),
-    );
+fn one_dead_offset_axis_is_detected_within_1_s_and_the_detumble_goes_on_with_the_other() {
+    // Dead during the detumble, stuck near its travel limit: Safe at once, then after the
+    // Safe hold the fault is acknowledged and the detumble resumes with the axis that
+    // still moves. One axis reaches one pendulum mode; the other is left to the tension
+    // modulation, so the SPEC criterion is not reached in 900 s, but the debris ends far
+    // calmer than with the reel alone (measured here on the same scenario).
+    let s = scenario_with("detumble.toml", 900.0, &fault("offset-axis-dead", 25.0, None, "axis = 1"));
     let r = run_fault(&s, 25.0);
     common("offset axis dead", &r);
     detected_within("offset axis dead", &r, 25.0, 1.0);
+    let resumed = r.left_safe_s.expect("leaves Safe in degraded mode");
+    assert!(resumed - 25.0 <= 12.0, "degraded detumble resumed {resumed} s");
+    let final_w = r.final_w_perp_deg_s;
+    let reel_only = tst_tests::run(&s, Policy::ReelOnly, 1).summary.final_w_perp_deg_s;
+    println!("offset axis dead: final ω⊥ {final_w:.3} deg/s, reel-only {reel_only:.3} deg/s");
+    assert!(final_w < 0.5 * reel_only, "degraded {final_w} deg/s vs reel-only {reel_only} deg/s");
+    // Dead after the debris is stable: it stays stable.
+    let s = scenario_with("detumble.toml", 900.0, &fault("offset-axis-dead", 300.0, None, "axis = 1"));
+    let r = run_fault(&s, 300.0);
+    common("offset axis dead when stable", &r);
+    recovers("offset axis dead when stable", &r, 120.0);
 }
 
 #[test]

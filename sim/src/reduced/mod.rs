@@ -24,9 +24,9 @@ mod planar;
 mod point_point;
 mod point_rigid;
 
-pub use planar::{Planar, PLANAR_DIM};
-pub use point_point::{PointPoint, POINT_POINT_DIM};
-pub use point_rigid::{PointRigid, POINT_RIGID_DIM};
+pub use planar::{pl_idx, Planar, PLANAR_DIM};
+pub use point_point::{pp_idx, PointPoint, POINT_POINT_DIM};
+pub use point_rigid::{pr_idx, PointRigid, POINT_RIGID_DIM};
 
 use nalgebra::{SVector, UnitQuaternion, Vector3};
 
@@ -451,6 +451,8 @@ pub trait ReducedModel<const D: usize>: OdeSystem<D, N_EVENTS> {
     /// tension, same torques) for the full model with [`Self::limit_params`].
     fn to_full(&self, y: &SVector<f64, D>, t: f64) -> StateVec;
     /// The reduced coordinates of a full state (in the full state's own orbital frame).
+    // a projection, not a constructor: it needs the model's parameters
+    #[allow(clippy::wrong_self_convention)]
     fn from_full(&self, y: &StateVec, t: f64) -> SVector<f64, D>;
     /// [m] anchor-to-anchor span `ρ_t` and [m/s] its rate.
     fn span(&self, y: &SVector<f64, D>) -> (f64, f64);
