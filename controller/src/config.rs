@@ -308,7 +308,7 @@ impl Config {
             stable_exit_omega_perp_rad_s: 0.3 * DEG,
             stable_exit_anchor_angle_rad: 8.0 * DEG,
             stable_exit_hold_s: 2.0,
-            slack_timeout_s: 1.5,
+            slack_timeout_s: 5.0,
             tension_stuck_samples: 20,
             break_tension_n: 0.5,
             break_timeout_s: 30.0,

@@ -49,6 +49,8 @@ pub struct PrecheckReport {
     pub spin_down_s: f32,
     /// [-] offset stage reversal efficiency at the pendulum frequency (saturated swings)
     pub swing_efficiency: f32,
+    /// [s] slack per turn while the winch cannot follow the anchor over the top (0: it can)
+    pub slack_per_turn_s: f32,
 }
 
 fn inertia(config: &Config) -> Matrix3<f32> {
@@ -216,7 +218,11 @@ pub fn precheck(
 
     // The mean tension is the thrust's: at or below the slack threshold of the reel law the
     // slack prevention reels in for good and the tether cannot be held taut.
-    if t <= config.reel_slack_tension_n || t <= config.tension_min_n || k_pend <= 0.0 {
+    let slack_guard_n = config
+        .reel_slack_tension_n
+        .min(0.5 * config.nominal_tension_n())
+        .max(config.tension_min_n);
+    if t <= slack_guard_n || t <= config.tension_min_n || k_pend <= 0.0 {
         return rep;
     }
 
@@ -224,17 +230,24 @@ pub fn precheck(
     // decelerating torque over a turn brings the rate down to the capture rate.
     let stage = Stage::of(config);
     let omega_cap = libm::sqrtf(2.0 * capture.max(0.0) / j_swing);
-    // Over the top the anchor approaches the tug at up to |a2| ω: unless the winch can reel
-    // in that fast (rate and acceleration) the tether goes slack for about half a turn,
-    // and a slack longer than `slack_timeout_s` is a fault (Safe ends the detumble).
+    // Over the top the anchor approaches the tug at |a2| ω |sin ωt|: while that exceeds what
+    // the winch can reel in, the tether runs slack, for (π − 2 asin(v_w / |a2|ω)) / ω per
+    // turn; a slack longer than `slack_timeout_s` is a fault (Safe ends the detumble).
     let follows = a2_len * omega_a0 <= config.winch_max_rate_m_s
         && a2_len * omega_a0 * omega_a0 <= config.winch_max_accel_m_s2;
-    let slack_half_turn_s = if omega_a0 > 0.0 {
-        core::f32::consts::PI / omega_a0
+    let slack_per_turn_s = if follows {
+        0.0
+    } else if omega_a0 > 0.0 {
+        let v_follow = config
+            .winch_max_rate_m_s
+            .min(libm::sqrtf(config.winch_max_accel_m_s2 * a2_len));
+        let ratio = (v_follow / (a2_len * omega_a0)).clamp(0.0, 1.0);
+        (core::f32::consts::PI - 2.0 * libm::asinf(ratio)) / omega_a0
     } else {
         f32::INFINITY
     };
-    let slack_tolerated = slack_half_turn_s < config.slack_timeout_s;
+    rep.slack_per_turn_s = slack_per_turn_s;
+    let slack_tolerated = slack_per_turn_s < config.slack_timeout_s;
     let t_spin = if rep.capturable {
         0.0
     } else if !(follows || slack_tolerated) {
@@ -251,6 +264,7 @@ pub fn precheck(
                 0.0
             },
             gain_n_s_m: config.reel_energy_gain_n_s_m,
+            follow_m_s: config.winch_max_rate_m_s,
             stage,
         };
         rep.spin_down_torque_n_m = tumble.torque_n_m(omega_a0);
@@ -398,6 +412,8 @@ struct Tumble {
     delta_m: f32,
     /// [N·s/m] tension modulation gain `k_E`
     gain_n_s_m: f32,
+    /// [m/s] fastest anchor motion along the tether the winch follows (`v_w`)
+    follow_m_s: f32,
     stage: Stage,
 }
 
@@ -414,7 +430,14 @@ impl Tumble {
         let w = omega_rad_s.abs();
         let two_pi = core::f32::consts::FRAC_2_PI;
         let d_t = self.swing_n.min(self.gain_n_s_m * self.a2_m * w).max(0.0);
-        let tension = two_pi * self.a2_m * d_t;
+        // the modulation is made by the reel: it acts on the share of the anchor's motion
+        // the winch can follow
+        let follow = if self.a2_m * w > self.follow_m_s {
+            self.follow_m_s / (self.a2_m * w)
+        } else {
+            1.0
+        };
+        let tension = two_pi * self.a2_m * d_t * follow;
         let offset =
             two_pi * self.tension_n * self.delta_m * self.stage.efficiency(w, self.delta_m);
         tension + offset

@@ -77,7 +77,13 @@ impl ReelLaw {
             leak_s: config.reel_integral_leak_s,
             filter_s: config.reel_tension_filter_s,
             energy_gain_n_s_m: config.reel_energy_gain_n_s_m,
-            ref_min_n: config.reel_tension_ref_min_n,
+            // A weak tow (low thrust) has a low mean tension: the floors scale down with it
+            // so the modulation keeps room below the mean and the slack guard does not
+            // fire on ordinary swings.
+            ref_min_n: config
+                .reel_tension_ref_min_n
+                .min(0.75 * config.nominal_tension_n())
+                .max(config.tension_min_n),
             ref_max_n: config.reel_tension_ref_max_n,
             ref_rate_n_s: config.reel_tension_ref_rate_n_s,
             nominal_tension_n: config.nominal_tension_n(),
@@ -85,7 +91,10 @@ impl ReelLaw {
             length_hold_per_s: config.reel_length_hold_gain_per_s,
             overload_n: config.reel_overload_fraction * config.tension_working_limit_n,
             overload_gain: config.reel_overload_gain_m_s_n,
-            slack_n: config.reel_slack_tension_n,
+            slack_n: config
+                .reel_slack_tension_n
+                .min(0.5 * config.nominal_tension_n())
+                .max(config.tension_min_n),
             slack_rate_m_s: config.reel_slack_rate_m_s,
             max_rate_m_s: config.winch_max_rate_m_s,
             max_accel_m_s2: config.winch_max_accel_m_s2,

@@ -89,11 +89,15 @@ fn sustained_slack_and_tether_break_send_the_controller_to_safe() {
             i.direction.valid = false;
         }
     });
-    // loss of tension is a fault after slack_timeout_s (1.5 s), and is classified as a
+    // loss of tension is a fault after slack_timeout_s (5 s), and is classified as a
     // break after break_timeout_s (30 s) of the averaged tension near zero
     let safe_at = first(&outs, Mode::Safe).unwrap();
-    assert!((31.4..=32.2).contains(&safe_at), "Safe at {safe_at} s");
-    assert!(safe_with(&outs, 31.0, |f| f.slack));
+    assert!(safe_at <= 35.7, "Safe at {safe_at} s");
+    assert!(safe_with(&outs, 34.9, |f| f.slack));
+    assert!(
+        !outs[..349].iter().any(|o| o.telemetry.faults.slack),
+        "slack flagged before 5 s"
+    );
     assert!(safe_with(&outs, 60.0, |f| f.tether_break));
 }
 

@@ -255,8 +255,10 @@ fn standalone(
 /// Inputs of the stand-alone scene at `t_us`: every sensor fresh and valid, the debris
 /// 50 m behind the tug along `-x` with its anchor pointing at the tug.
 fn scene(t_us: u64, tension_n: f32) -> Inputs {
-    let mut i = Inputs::default();
-    i.t_us = t_us;
+    let mut i = Inputs {
+        t_us,
+        ..Default::default()
+    };
     i.tug.t_us = t_us;
     i.tug.q_nb1 = [1.0, 0.0, 0.0, 0.0];
     i.tug.valid = true;

@@ -62,6 +62,9 @@ pub struct Report {
 }
 
 /// Target → host.
+// A `Tick` reply is the large variant; messages are built on the stack one at a time and
+// never stored, so boxing (there is no heap) would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum TargetMsg {
     /// The configuration was accepted and the controller built.

@@ -705,8 +705,10 @@ mod tests {
             _Rejected(String, String),
             Tick(TickReply),
         }
-        let mut outputs = Outputs::default();
-        outputs.reel_rate_cmd_m_s = -0.123_456_79;
+        let mut outputs = Outputs {
+            reel_rate_cmd_m_s: -0.123_456_79,
+            ..Default::default()
+        };
         outputs.telemetry.omega_b2_est_rad_s = [f32::MIN_POSITIVE, -0.0, 1.0e-30];
         let reply = TickReply {
             outputs,

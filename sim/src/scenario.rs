@@ -453,6 +453,9 @@ impl Scenario {
             let field = match missing_field(&msg) {
                 Some(name) if path == "." => name.to_string(),
                 Some(name) => format!("{path}.{name}"),
+                // an unknown empty key (`"" = 1`) has an empty path: name it as TOML writes it
+                None if path.is_empty() => "\"\"".to_string(),
+                None if path == "." => "<file>".to_string(),
                 None => path,
             };
             ScenarioError::new(field, msg)

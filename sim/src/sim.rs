@@ -145,6 +145,9 @@ pub struct Simulation {
     flight: Option<Box<dyn crate::flight::FlightComputer>>,
     last_outputs: Option<tst_controller::Outputs>,
     faults: crate::faults::FaultInjector,
+    /// a simplified model integrated instead of the full one (`model` and `y` then hold its
+    /// full-model view: the limit parameters and the equivalent full state)
+    reduced: Option<Box<dyn crate::reduced::ReducedTruth>>,
     /// integration counters so far
     pub stats: Stats,
 }
@@ -172,8 +175,15 @@ impl Simulation {
         options: RunOptions,
         make: impl FnOnce(&Devices) -> Result<Option<Box<dyn crate::flight::FlightComputer>>, SimError>,
     ) -> Result<Self, SimError> {
-        let mut model = Model::new(scenario.model_params());
-        let y = scenario.initial_state();
+        let reduced = crate::reduced::for_scenario(scenario);
+        let mut model = Model::new(
+            reduced
+                .as_ref()
+                .map_or_else(|| scenario.model_params(), |r| r.view_params()),
+        );
+        let y = reduced
+            .as_ref()
+            .map_or_else(|| scenario.initial_state(), |r| r.full_state(0.0));
         let bench = Bench::new(scenario, options.seed).shared();
         let devices = Devices::new(&bench);
         let n_ticks = (scenario.file.duration_s / scenario.tick_s()).round() as u64;
@@ -193,6 +203,7 @@ impl Simulation {
             flight,
             last_outputs: None,
             faults: crate::faults::FaultInjector::new(&scenario.file.faults, options.seed),
+            reduced,
             stats: Stats::default(),
         })
     }
@@ -266,6 +277,9 @@ impl Simulation {
     pub fn step(&mut self) -> Result<Row, SimError> {
         let t = self.t;
         self.faults.apply_model(t, &mut self.model);
+        if let Some(r) = self.reduced.as_mut() {
+            r.set_discrete(self.model.discrete);
+        }
         if self.model.discrete.tether_broken {
             self.model.sync_modes(&self.y);
         }
@@ -343,6 +357,27 @@ impl Simulation {
 
     /// Integrate from the current time to `t1`, stopping at thrust-schedule breakpoints.
     fn advance_to(&mut self, t1: f64) -> Result<(), SimError> {
+        if let Some(r) = self.reduced.as_mut() {
+            r.set_commands(self.model.commands);
+            let mut t0 = self.t;
+            loop {
+                let b = self
+                    .model
+                    .params
+                    .thrust
+                    .breakpoints_in(t0, t1)
+                    .fold(t1, f64::min);
+                self.stats += r.advance(t0, b)?;
+                t0 = b;
+                if b >= t1 {
+                    break;
+                }
+            }
+            self.y = r.full_state(t1);
+            self.model.discrete = r.discrete();
+            self.t = t1;
+            return Ok(());
+        }
         let mut t0 = self.t;
         // the next breakpoint is looked up afresh after each piece (no list is collected:
         // the loop must not allocate); equal breakpoints would only add empty pieces

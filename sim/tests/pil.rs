@@ -71,7 +71,8 @@ fn firmware_in_the_loop_stabilises_the_scenario_of_record_and_matches_the_host_b
     let sil_wall = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let (sim, stats) = tst_sim::pil::simulation(&scenario, run, &elf, &options).expect("PIL launch");
+    let (sim, stats) =
+        tst_sim::pil::simulation(&scenario, run, &elf, &options).expect("PIL launch");
     let pil = sim.run(|_, _| {}).expect("PIL run");
     let pil_wall = t1.elapsed().as_secs_f64();
     let stats = stats.borrow().clone();

@@ -263,3 +263,14 @@ fn some_mutated_scenarios_still_load_and_some_are_rejected() {
     }
     assert!(ok > 0 && err > 0, "{ok} loaded, {err} rejected");
 }
+
+/// Found by the `scenario_loader` fuzz target: an unknown empty key at the top level gave
+/// an error whose `field` was empty.
+#[test]
+fn an_unknown_empty_top_level_key_is_named_as_toml_writes_it() {
+    for text in ["'''=7", "\"\" = 1\n", "'' = 1\n"] {
+        let e = Scenario::from_toml_str(text).unwrap_err();
+        assert_eq!(e.field, "\"\"", "{text:?}: {e:?}");
+        assert!(e.reason.contains("unknown field"), "{e:?}");
+    }
+}

@@ -466,3 +466,111 @@ pub trait ReducedModel<const D: usize>: OdeSystem<D, N_EVENTS> {
         self.core_mut().set_commands(commands);
     }
 }
+
+/// A reduced model with its own state and integrator, driven by the closed loop one
+/// control interval at a time; the loop sees it through the equivalent full state.
+pub trait ReducedTruth {
+    /// Integrate the reduced state from `t0` to `t1`.
+    fn advance(
+        &mut self,
+        t0: f64,
+        t1: f64,
+    ) -> Result<crate::integrate::Stats, crate::integrate::IntegrationError>;
+    /// The equivalent full 3-D state at `t`.
+    fn full_state(&self, t: f64) -> StateVec;
+    /// The full-model parameters of the model's limit (for the measures and devices).
+    fn view_params(&self) -> ModelParams;
+    /// The discrete state (stops, faults, tether mode).
+    fn discrete(&self) -> Discrete;
+    /// Replace the discrete state (fault injection).
+    fn set_discrete(&mut self, d: Discrete);
+    /// Commands for the next interval.
+    fn set_commands(&mut self, c: Commands);
+}
+
+/// A reduced model `M` of state size `D` with its state and integrator.
+pub struct Driven<M, const D: usize> {
+    model: M,
+    y: SVector<f64, D>,
+    integrator: crate::integrate::Integrator,
+}
+
+impl<M: ReducedModel<D>, const D: usize> Driven<M, D> {
+    /// Start `model` from the full state `y_full` at `t`.
+    pub fn new(
+        model: M,
+        y_full: &StateVec,
+        t: f64,
+        integrator: crate::integrate::Integrator,
+    ) -> Self {
+        let y = model.from_full(y_full, t);
+        Self {
+            model,
+            y,
+            integrator,
+        }
+    }
+}
+
+impl<M: ReducedModel<D>, const D: usize> ReducedTruth for Driven<M, D> {
+    fn advance(
+        &mut self,
+        t0: f64,
+        t1: f64,
+    ) -> Result<crate::integrate::Stats, crate::integrate::IntegrationError> {
+        self.integrator
+            .advance(&mut self.model, t0, &mut self.y, t1)
+    }
+    fn full_state(&self, t: f64) -> StateVec {
+        self.model.to_full(&self.y, t)
+    }
+    fn view_params(&self) -> ModelParams {
+        self.model.limit_params()
+    }
+    fn discrete(&self) -> Discrete {
+        self.model.core().discrete
+    }
+    fn set_discrete(&mut self, d: Discrete) {
+        self.model.core_mut().discrete = d;
+    }
+    fn set_commands(&mut self, c: Commands) {
+        self.model.set_commands(c);
+    }
+}
+
+/// The reduced truth a scenario asks for (`None` for the full model). The initial state is
+/// the scenario's, built with the limit's geometry (a point body has no lever: the span at
+/// rest is then the centre-of-mass separation, stretched by the nominal tension).
+pub fn for_scenario(scenario: &crate::scenario::Scenario) -> Option<Box<dyn ReducedTruth>> {
+    fn drive<M: ReducedModel<D> + 'static, const D: usize>(
+        scenario: &crate::scenario::Scenario,
+        make: impl Fn(ModelParams, ReferenceOrbit) -> M,
+    ) -> Box<dyn ReducedTruth> {
+        let params = scenario.model_params();
+        let probe = make(
+            params.clone(),
+            ReferenceOrbit::of_full(&params, &scenario.initial_state(), 0.0),
+        );
+        let limit = probe.limit_params();
+        let mut s = scenario.clone();
+        s.file.tug.anchor_b1_m = [
+            limit.tug_anchor_b1_m.x,
+            limit.tug_anchor_b1_m.y,
+            limit.tug_anchor_b1_m.z,
+        ];
+        s.file.debris.anchor_b2_m = [
+            limit.anchor_b2_m.x,
+            limit.anchor_b2_m.y,
+            limit.anchor_b2_m.z,
+        ];
+        let y0 = s.initial_state();
+        let model = make(params.clone(), ReferenceOrbit::of_full(&params, &y0, 0.0));
+        Box::new(Driven::new(model, &y0, 0.0, scenario.integrator()))
+    }
+    match scenario.file.model {
+        ModelKind::Full => None,
+        ModelKind::PointPoint => Some(drive(scenario, PointPoint::new)),
+        ModelKind::PointRigid => Some(drive(scenario, PointRigid::new)),
+        ModelKind::Planar => Some(drive(scenario, Planar::new)),
+    }
+}
