@@ -376,6 +376,20 @@ impl Controller {
                 c.precheck_budget_s,
             );
         }
+        // The spin that stays is reported all along, not only at Check: the estimate made
+        // there comes from a just-converged filter, so it is refined (20 s low-pass) as the
+        // estimate improves.
+        if matches!(mode, Mode::Detumble | Mode::Stable) && self.precheck.computed {
+            if let Some(e) = e_b2 {
+                let live = crate::precheck::residual_axial_spin_rad_s(&c, &omega_rel_b2, &e);
+                let a = (c.tick_s / 20.0).min(1.0);
+                let r = &mut self.precheck.residual_axial_spin_rad_s;
+                *r += (live - *r) * a;
+                if !r.is_finite() {
+                    *r = 0.0;
+                }
+            }
+        }
 
         // ---- laws -------------------------------------------------------------------
         let prev_off = (self.mem.offset_cmd_u_m, self.mem.offset_cmd_v_m);

@@ -121,13 +121,7 @@ pub fn precheck(
     // momentum about the line from C2 to the tug (≈ e) survives the detumble; at the end
     // the tether lies along the anchor (p2 ∥ e, δ = 0), so the spin that stays is
     // L·e / (â2ᵀ J â2) — the axial moment of the *end* state, not of the current swing.
-    let e_end = normalize(a2).unwrap_or(e);
-    let j_par_end = e_end.dot(&(j * e_end));
-    rep.residual_axial_spin_rad_s = if j_par_end > 0.0 {
-        e.dot(&(j * w)) / j_par_end
-    } else {
-        w_par
-    };
+    rep.residual_axial_spin_rad_s = residual_axial_spin_rad_s(config, &w, &e);
 
     // Per-axis authority. Offset channel: τ = T (M2 δ) × e, |δ_j| ≤ δ_max.
     let dmax = config.offset_travel_m;
@@ -242,7 +236,9 @@ pub fn precheck(
             .winch_max_rate_m_s
             .min(libm::sqrtf(config.winch_max_accel_m_s2 * a2_len));
         let ratio = (v_follow / (a2_len * omega_a0)).clamp(0.0, 1.0);
-        (core::f32::consts::PI - 2.0 * libm::asinf(ratio)) / omega_a0
+        // asin through atan2f: libm's asinf works in f64, software on the M4F
+        let asin = libm::atan2f(ratio, libm::sqrtf((1.0 - ratio * ratio).max(0.0)));
+        (core::f32::consts::PI - 2.0 * asin) / omega_a0
     } else {
         f32::INFINITY
     };
@@ -441,6 +437,31 @@ impl Tumble {
         let offset =
             two_pi * self.tension_n * self.delta_m * self.stage.efficiency(w, self.delta_m);
         tension + offset
+    }
+}
+
+/// [rad/s] the axial spin that survives the detumble, `L·e / (â2ᵀ J â2)`, from the rate
+/// relative to `O` in `B2` and the tether direction `e_b2` (unit). The tether force passes
+/// through the tug exit, so the debris momentum about the tether line is kept; at the end
+/// the tether lies along the anchor, whose axial moment sets the rate.
+pub fn residual_axial_spin_rad_s(
+    config: &Config,
+    omega_rel_b2_rad_s: &Vector3<f32>,
+    e_b2: &Vector3<f32>,
+) -> f32 {
+    let j = inertia(config);
+    let a2 = vec3(config.anchor_a2_b2_m).unwrap_or_else(Vector3::zeros);
+    let e_end = normalize(a2).unwrap_or(*e_b2);
+    let j_par_end = e_end.dot(&(j * e_end));
+    let r = if j_par_end > 0.0 {
+        e_b2.dot(&(j * omega_rel_b2_rad_s)) / j_par_end
+    } else {
+        omega_rel_b2_rad_s.dot(e_b2)
+    };
+    if r.is_finite() {
+        r
+    } else {
+        0.0
     }
 }
 

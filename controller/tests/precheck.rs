@@ -72,7 +72,15 @@ fn a_spin_far_beyond_the_well_is_not_capturable() {
         120.0,
     );
     assert!(r.computed && !r.capturable && !r.stabilizable_within_budget);
-    assert_eq!(r.time_to_stabilize_s, NEVER_S);
+    // Not capturable at once, but the offset and the tension modulation spin it down
+    // through full turns first (the closed loop does stabilize such cases, in 200–290 s:
+    // tests/tests/precheck_grid.rs), so the prediction is a long finite time, not never.
+    assert!(r.spin_down_s > 10.0, "spin-down {} s", r.spin_down_s);
+    assert!(r.time_to_stabilize_s > 120.0 && r.time_to_stabilize_s < NEVER_S);
+    assert!(
+        r.slack_per_turn_s > 0.0,
+        "the winch cannot follow a 40 deg/s anchor over the top"
+    );
 }
 
 #[test]

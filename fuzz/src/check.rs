@@ -62,7 +62,10 @@ pub fn telemetry_finite(t: &Telemetry) -> Result<(), String> {
         ("rate_sigma_rad_s", t.rate_sigma_rad_s),
         ("pose_age_s", t.pose_age_s),
         ("precheck.time_to_stabilize_s", p.time_to_stabilize_s),
-        ("precheck.residual_axial_spin_rad_s", p.residual_axial_spin_rad_s),
+        (
+            "precheck.residual_axial_spin_rad_s",
+            p.residual_axial_spin_rad_s,
+        ),
         ("precheck.tension_used_n", p.tension_used_n),
         ("precheck.omega_perp_rad_s", p.omega_perp_rad_s),
         ("precheck.anchor_angle_rad", p.anchor_angle_rad),

@@ -118,14 +118,14 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         any::<u64>().prop_map(Number::Bits),
     ];
     prop_oneof![
-        4 => (line.clone(), 0..TOKENS.len()).prop_map(|(l, t)| Mutation::Token(l, t)),
-        3 => (line.clone(), number).prop_map(|(l, n)| Mutation::Number(l, n)),
-        1 => line.clone().prop_map(Mutation::Delete),
-        1 => (line.clone(), line.clone()).prop_map(|(a, b)| Mutation::Duplicate(a, b)),
-        1 => (line.clone(), line.clone()).prop_map(|(a, b)| Mutation::Move(a, b)),
-        1 => (line.clone(), 0..EXTRA.len()).prop_map(|(a, b)| Mutation::Insert(a, b)),
+        4 => (line, 0..TOKENS.len()).prop_map(|(l, t)| Mutation::Token(l, t)),
+        3 => (line, number).prop_map(|(l, n)| Mutation::Number(l, n)),
+        1 => line.prop_map(Mutation::Delete),
+        1 => (line, line).prop_map(|(a, b)| Mutation::Duplicate(a, b)),
+        1 => (line, line).prop_map(|(a, b)| Mutation::Move(a, b)),
+        1 => (line, 0..EXTRA.len()).prop_map(|(a, b)| Mutation::Insert(a, b)),
         1 => any::<u16>().prop_map(Mutation::Truncate),
-        1 => (line.clone(), line, "\\PC{0,8}").prop_map(|(a, b, s)| Mutation::Splice(a, b, s)),
+        1 => (line, line, "\\PC{0,8}").prop_map(|(a, b, s)| Mutation::Splice(a, b, s)),
     ]
 }
 
