@@ -158,6 +158,8 @@ pub struct Config {
     pub slack_timeout_s: f32,
     /// [-] identical consecutive load-cell samples that mean a frozen reading (0: off)
     pub tension_stuck_samples: u32,
+    /// [m] deployed tether length the mission plans with (the pre-check's stretch margin)
+    pub tether_nominal_length_m: f32,
     /// [N] tension below this counts toward a tether break
     pub break_tension_n: f32,
     /// [s] tension below `break_tension_n` this long is a tether-break fault
@@ -310,6 +312,7 @@ impl Config {
             stable_exit_hold_s: 2.0,
             slack_timeout_s: 5.0,
             tension_stuck_samples: 20,
+            tether_nominal_length_m: 50.0,
             break_tension_n: 0.5,
             break_timeout_s: 30.0,
             overload_timeout_s: 0.3,
@@ -519,6 +522,7 @@ impl Config {
         }
         non_negative("stable_exit_hold_s", self.stable_exit_hold_s)?;
         positive("slack_timeout_s", self.slack_timeout_s)?;
+        positive("tether_nominal_length_m", self.tether_nominal_length_m)?;
         non_negative("break_tension_n", self.break_tension_n)?;
         if self.break_tension_n > self.tension_min_n {
             return Err(err("break_tension_n", "must not exceed tension_min_n"));

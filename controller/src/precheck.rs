@@ -51,6 +51,10 @@ pub struct PrecheckReport {
     pub swing_efficiency: f32,
     /// [s] slack per turn while the winch cannot follow the anchor over the top (0: it can)
     pub slack_per_turn_s: f32,
+    /// [m] span error of the reel one winch lag behind the tumbling anchor, `|a2| ω² τ_w²`
+    pub tracking_error_m: f32,
+    /// [m] stretch between the mean tension and the slack floor, `(T − T_min) l / EA`
+    pub stretch_margin_m: f32,
 }
 
 fn inertia(config: &Config) -> Matrix3<f32> {
@@ -244,9 +248,20 @@ pub fn precheck(
     };
     rep.slack_per_turn_s = slack_per_turn_s;
     let slack_tolerated = slack_per_turn_s < config.slack_timeout_s;
+    // Taut tracking: over a turn the anchor's motion along the tether accelerates at up to
+    // |a2| ω²; the reel follows it one winch lag τ_w late, a span error of about
+    // |a2| ω² τ_w², which must stay within the stretch between the mean tension and the
+    // slack floor, (T − T_min) l / EA — a weak tow on a stiff tether has little of it.
+    let stretch_margin_m = (t - config.tension_min_n).max(0.0) * config.tether_nominal_length_m
+        / config.tether_ea_n.max(1.0);
+    let tracking_error_m =
+        a2_len * omega_a0 * omega_a0 * config.winch_time_constant_s * config.winch_time_constant_s;
+    rep.tracking_error_m = tracking_error_m;
+    rep.stretch_margin_m = stretch_margin_m;
+    let tracks = rep.capturable || tracking_error_m <= stretch_margin_m;
     let t_spin = if rep.capturable {
         0.0
-    } else if !(follows || slack_tolerated) {
+    } else if !(follows || slack_tolerated) || !tracks {
         NEVER_S
     } else {
         let tumble = Tumble {

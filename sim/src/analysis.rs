@@ -716,10 +716,10 @@ pub fn run_cli(args: &AnalyzeArgs) -> Result<(), String> {
     std::fs::write(&path, json.clone() + "\n")
         .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     if args.json {
-        println!("{json}");
+        crate::outln!("{json}");
     } else {
-        print!("{}", report(&a));
-        println!("wrote {}", path.display());
+        crate::out!("{}", report(&a));
+        crate::outln!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -46,6 +46,7 @@ pub fn controller_config(scenario: &Scenario, offset_enabled: bool) -> Config {
     c.offset_axis_v_b2 = f32_3(&f.offset.axes_b2[1]);
     c.tug_exit_a1_b1_m = f32_3(&f.tug.anchor_b1_m);
     c.tether_ea_n = f.tether.ea_n as f32;
+    c.tether_nominal_length_m = f.tether.length_m as f32;
     c.winch_max_rate_m_s = f.winch.max_rate_m_s as f32;
     c.winch_max_accel_m_s2 = f.winch.max_accel_m_s2 as f32;
     c.winch_min_length_m = f.winch.min_length_m as f32;

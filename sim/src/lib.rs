@@ -8,6 +8,25 @@
 //! - [`telemetry`], [`plots`]: the SPEC §6 outputs.
 #![deny(missing_docs)]
 
+/// `println!` that does not panic when stdout is closed (`tst-sim ... | head`): the
+/// output is a report, and a reader that went away is not an error of the run.
+#[macro_export]
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that does not panic when stdout is closed.
+#[macro_export]
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 pub mod analysis;
 pub mod compare;
 pub mod devices;

@@ -139,7 +139,7 @@ fn run(args: RunArgs) -> Result<(), String> {
             .map_err(|e| format!("plotting failed: {e}"))?;
     }
     let s = &result.summary;
-    println!(
+    tst_sim::outln!(
         "{}: policy {}, {} s simulated in {:.2} s wall (×{:.0} real time)",
         s.scenario,
         args.policy.as_str(),
@@ -147,7 +147,7 @@ fn run(args: RunArgs) -> Result<(), String> {
         s.wall_time_s,
         s.real_time_factor
     );
-    println!(
+    tst_sim::outln!(
         "  stabilized: {} (from {}); final ω⊥ {:.3} deg/s, ω∥ {:.3} deg/s, anchor angle {:.2}°",
         s.stabilized,
         s.stabilization_time_s
@@ -156,14 +156,14 @@ fn run(args: RunArgs) -> Result<(), String> {
         s.final_w_par_deg_s,
         s.final_anchor_angle_deg
     );
-    println!(
+    tst_sim::outln!(
         "  peak anchor angle {:.1}°, tension after 10 s in [{:.2}, {:.2}] N, slack {:.1} s, min separation {:.2} m",
         s.peak_anchor_angle_deg, s.min_tension_after_10s_n, s.max_tension_after_10s_n, s.slack_s, s.min_separation_m
     );
     if let Some(p) = pil_stats {
-        println!("{}", p.borrow().summary());
+        tst_sim::outln!("{}", p.borrow().summary());
     }
-    println!("  wrote {}", out.display());
+    tst_sim::outln!("  wrote {}", out.display());
     Ok(())
 }
 
@@ -186,8 +186,8 @@ fn compare(paths: &[PathBuf], out: &std::path::Path, seed: u64) -> Result<(), St
     let table = tst_sim::compare::markdown_table(&cmps);
     let path = out.join("comparison.md");
     std::fs::write(&path, &table).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    print!("{table}");
-    println!("wrote {}", out.display());
+    tst_sim::out!("{table}");
+    tst_sim::outln!("wrote {}", out.display());
     Ok(())
 }
 
@@ -204,7 +204,7 @@ fn main() -> ExitCode {
         Command::Montecarlo(a) => tst_sim::montecarlo::montecarlo_cli(a),
         Command::Merge(a) => tst_sim::montecarlo::merge_cli(a),
         Command::Check { scenario } => Scenario::load(&scenario)
-            .map(|s| println!("{}: ok", s.name()))
+            .map(|s| tst_sim::outln!("{}: ok", s.name()))
             .map_err(|e| e.to_string()),
     };
     match result {

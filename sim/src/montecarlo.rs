@@ -871,13 +871,13 @@ fn print_summary(recs: &[RunRecord], meta_runs: u64, wall_s: f64, out: &Path) {
     let n = recs.len() as u64;
     let k = recs.iter().filter(|r| r.success).count() as u64;
     let [lo, hi] = wilson_interval(k, n, 1.959_963_984_540_054);
-    println!(
+    crate::outln!(
         "{n} of {meta_runs} runs in {wall_s:.1} s wall: {k} successful ({:.1} %, 95 % CI [{:.1}, {:.1}] %)",
         100.0 * k as f64 / n.max(1) as f64,
         100.0 * lo,
         100.0 * hi
     );
-    println!("  wrote {}", out.display());
+    crate::outln!("  wrote {}", out.display());
 }
 
 /// Run `tst-sim montecarlo`.

@@ -268,7 +268,7 @@ fn some_mutated_scenarios_still_load_and_some_are_rejected() {
 /// an error whose `field` was empty.
 #[test]
 fn an_unknown_empty_top_level_key_is_named_as_toml_writes_it() {
-    for text in ["'''=7", "\"\" = 1\n", "'' = 1\n"] {
+    for text in ["''=7", "\"\" = 1\n", "'' = 1\n"] {
         let e = Scenario::from_toml_str(text).unwrap_err();
         assert_eq!(e.field, "\"\"", "{text:?}: {e:?}");
         assert!(e.reason.contains("unknown field"), "{e:?}");

@@ -165,8 +165,8 @@ fn physically_impossible_values_name_the_field() {
         ),
         ("tick_s = 0.1 ", "tick_s = 0.0 ", "integrator.tick_s", "> 0"),
         (
-            "substeps = 10",
-            "substeps = 0",
+            "substeps = 4 ",
+            "substeps = 0 ",
             "integrator.substeps",
             "≥ 1",
         ),
