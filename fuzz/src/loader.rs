@@ -110,7 +110,7 @@ fn mutate(tape: &mut Tape, text: &str) -> String {
         4 => {
             let l = lines[k].clone();
             let to = usize::from(tape.u16()) % (n + 1);
-            if tape.u8() % 2 == 0 {
+            if tape.u8().is_multiple_of(2) {
                 lines.remove(k);
                 lines.insert(to.min(lines.len()), l);
             } else {

@@ -93,6 +93,7 @@ pub struct Report {
 
 /// Target → host (mirror of `firmware/src/protocol.rs`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
+#[allow(clippy::large_enum_variant)] // one reply per tick, by value: boxing it would allocate every tick
 pub enum TargetMsg {
     /// The configuration was accepted.
     Ready(Ready),
@@ -700,6 +701,7 @@ mod tests {
     #[test]
     fn a_target_tick_reply_round_trips_bit_for_bit() {
         #[derive(Serialize)]
+        #[allow(clippy::large_enum_variant)] // mirrors TargetMsg
         enum Mirror {
             _Ready(Ready),
             _Rejected(String, String),
