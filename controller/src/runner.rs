@@ -27,6 +27,70 @@ pub struct Devices<C, A, P, T, D, W, O> {
     pub offset: O,
 }
 
+impl<C, A, P, T, D, W, O> Devices<C, A, P, T, D, W, O>
+where
+    C: Clock,
+    A: TugAttitudeSensor,
+    P: RelativePoseSensor,
+    T: TensionSensor,
+    D: TetherDirectionSensor,
+    W: Winch,
+    O: OffsetActuator,
+{
+    /// Read every device into the controller's inputs. A failed read keeps the sample of
+    /// `last` and raises its `read_errors` flag (so does any host that ships the inputs to
+    /// another processor: the same reads, in the same order).
+    pub fn read_inputs(&mut self, last: &Inputs) -> Inputs {
+        let mut re = ReadErrors::default();
+        let mut inp = *last;
+        match self.clock.now_us() {
+            Ok(t) => inp.t_us = t,
+            Err(_) => re.clock = true,
+        }
+        match self.tug.read_attitude() {
+            Ok(s) => inp.tug = s,
+            Err(_) => re.tug = true,
+        }
+        match self.pose.read_pose() {
+            Ok(s) => inp.pose = s,
+            Err(_) => re.pose = true,
+        }
+        match self.tension.read_tension() {
+            Ok(s) => inp.tension = s,
+            Err(_) => re.tension = true,
+        }
+        match self.direction.read_direction() {
+            Ok(s) => inp.direction = s,
+            Err(_) => re.direction = true,
+        }
+        match self.winch.read() {
+            Ok(s) => inp.winch = s,
+            Err(_) => re.winch = true,
+        }
+        match self.offset.read() {
+            Ok(s) => inp.offset = s,
+            Err(_) => re.offset = true,
+        }
+        inp.read_errors = re;
+        inp
+    }
+
+    /// Write the controller's commands. The controller already honours its configured
+    /// limits; the devices' own readback limits are applied as well so that a mismatched
+    /// configuration cannot cause an out-of-range rejection.
+    pub fn write_commands(&mut self, out: &Outputs) -> WriteErrors {
+        let wl = self.winch.limits();
+        let rate = clamp_sym(out.reel_rate_cmd_m_s, wl.max_rate_m_s);
+        let ol = self.offset.limits();
+        let u = clamp_sym(out.offset_cmd_u_m, ol.travel_m);
+        let v = clamp_sym(out.offset_cmd_v_m, ol.travel_m);
+        WriteErrors {
+            winch: self.winch.command_rate(rate).is_err(),
+            offset: self.offset.command_position(u, v).is_err(),
+        }
+    }
+}
+
 /// Devices and controller handed back by [`Runner::destroy`].
 pub type Parts<C, A, P, T, D, W, O> = (Devices<C, A, P, T, D, W, O>, Controller);
 
@@ -75,52 +139,10 @@ where
     /// A failed read keeps the previous sample and raises its `read_errors` flag; a failed
     /// write is recorded in [`Runner::write_errors`] (the next tick's readbacks show the effect).
     pub fn tick(&mut self) -> Outputs {
-        let d = &mut self.devices;
-        let mut re = ReadErrors::default();
-        let mut inp = self.last;
-        match d.clock.now_us() {
-            Ok(t) => inp.t_us = t,
-            Err(_) => re.clock = true,
-        }
-        match d.tug.read_attitude() {
-            Ok(s) => inp.tug = s,
-            Err(_) => re.tug = true,
-        }
-        match d.pose.read_pose() {
-            Ok(s) => inp.pose = s,
-            Err(_) => re.pose = true,
-        }
-        match d.tension.read_tension() {
-            Ok(s) => inp.tension = s,
-            Err(_) => re.tension = true,
-        }
-        match d.direction.read_direction() {
-            Ok(s) => inp.direction = s,
-            Err(_) => re.direction = true,
-        }
-        match d.winch.read() {
-            Ok(s) => inp.winch = s,
-            Err(_) => re.winch = true,
-        }
-        match d.offset.read() {
-            Ok(s) => inp.offset = s,
-            Err(_) => re.offset = true,
-        }
-        inp.read_errors = re;
+        let inp = self.devices.read_inputs(&self.last);
         self.last = inp;
         let out = self.controller.step(&inp);
-
-        // The controller already honours its configured limits; the device's own readback
-        // limits are applied as well so a mismatched configuration cannot cause OutOfRange.
-        let wl = d.winch.limits();
-        let rate = clamp_sym(out.reel_rate_cmd_m_s, wl.max_rate_m_s);
-        let ol = d.offset.limits();
-        let u = clamp_sym(out.offset_cmd_u_m, ol.travel_m);
-        let v = clamp_sym(out.offset_cmd_v_m, ol.travel_m);
-        self.write_errors = WriteErrors {
-            winch: d.winch.command_rate(rate).is_err(),
-            offset: d.offset.command_position(u, v).is_err(),
-        };
+        self.write_errors = self.devices.write_commands(&out);
         if self.write_errors.winch || self.write_errors.offset {
             self.write_error_count = self.write_error_count.saturating_add(1);
         }

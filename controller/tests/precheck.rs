@@ -72,11 +72,13 @@ fn a_spin_far_beyond_the_well_is_not_capturable() {
         120.0,
     );
     assert!(r.computed && !r.capturable && !r.stabilizable_within_budget);
-    // Not capturable at once, but the offset and the tension modulation spin it down
-    // through full turns first (the closed loop does stabilize such cases, in 200–290 s:
-    // tests/tests/precheck_grid.rs), so the prediction is a long finite time, not never.
-    assert!(r.spin_down_s > 10.0, "spin-down {} s", r.spin_down_s);
-    assert!(r.time_to_stabilize_s > 120.0 && r.time_to_stabilize_s < NEVER_S);
+    // Not capturable at once; spinning it down would need the reel to track the anchor
+    // within the stretch the mean tension leaves above the slack floor, and at 40 deg/s the
+    // reel's lag error (|a2| ω² τ_w² ≈ 23 mm) exceeds that margin ((13.3 − 2) N · 50 m /
+    // 5e4 N ≈ 11 mm): the tether would slacken every turn, so the verdict is "never".
+    assert!((r.tracking_error_m - 1.2 * (40.0 * D) * (40.0 * D) * 0.04).abs() < 1e-3);
+    assert!((r.stretch_margin_m - (13.333 - 2.0) * 50.0 / 5.0e4).abs() < 1e-4);
+    assert_eq!(r.time_to_stabilize_s, NEVER_S);
     assert!(
         r.slack_per_turn_s > 0.0,
         "the winch cannot follow a 40 deg/s anchor over the top"

@@ -67,6 +67,31 @@ pub fn controller_config(scenario: &Scenario, offset_enabled: bool) -> Config {
     c
 }
 
+/// The controller's view of the simulated devices (the struct its runner reads).
+pub type SimCtlDevices = CtlDevices<
+    SimClock,
+    SimTugAttitude,
+    SimPoseSensor,
+    SimTensionSensor,
+    SimDirectionSensor,
+    SimWinch,
+    SimOffsetActuator,
+>;
+
+/// The simulated device handles arranged as the controller's runner reads them.
+pub fn ctl_devices(devices: &Devices) -> SimCtlDevices {
+    let d = devices.clone();
+    CtlDevices {
+        clock: d.clock,
+        tug: d.tug,
+        pose: d.pose,
+        tension: d.tension,
+        direction: d.direction,
+        winch: d.winch,
+        offset: d.offset,
+    }
+}
+
 /// Build the runner for a scenario over the given device handles.
 pub fn runner(
     scenario: &Scenario,
@@ -74,19 +99,7 @@ pub fn runner(
     offset_enabled: bool,
 ) -> Result<SimRunner, ConfigError> {
     let controller = Controller::new(controller_config(scenario, offset_enabled))?;
-    let d = devices.clone();
-    Ok(Runner::new(
-        CtlDevices {
-            clock: d.clock,
-            tug: d.tug,
-            pose: d.pose,
-            tension: d.tension,
-            direction: d.direction,
-            winch: d.winch,
-            offset: d.offset,
-        },
-        controller,
-    ))
+    Ok(Runner::new(ctl_devices(devices), controller))
 }
 
 /// What closes the loop at each control tick: reads the simulated devices through the HAL

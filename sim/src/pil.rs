@@ -30,11 +30,7 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
-use tst_controller::{Config, Controller, Inputs, Outputs, ReadErrors};
-use tst_hal::{
-    Clock, OffsetActuator, RelativePoseSensor, TensionSensor, TetherDirectionSensor,
-    TugAttitudeSensor, Winch,
-};
+use tst_controller::{Config, Controller, Inputs, Outputs};
 
 use crate::devices::Devices;
 use crate::flight::FlightComputer;
@@ -194,7 +190,7 @@ pub type PilStatsHandle = Rc<RefCell<PilStats>>;
 
 /// The flight computer that runs on the emulated target.
 pub struct PilBridge {
-    devices: Devices,
+    devices: crate::flight::SimCtlDevices,
     last: Inputs,
     child: Child,
     to_target: File,
@@ -231,14 +227,6 @@ fn mkfifo(path: &Path) -> Result<(), String> {
 
 fn encode(msg: &HostMsg) -> Result<Vec<u8>, String> {
     postcard::to_allocvec_cobs(msg).map_err(|e| format!("cannot encode {msg:?}: {e}"))
-}
-
-/// `x` within `±lim`; zero when either is unusable (as `tst_controller::Runner` does).
-fn clamp_sym(x: f32, lim: f32) -> f32 {
-    if !(x.is_finite() && lim.is_finite() && lim >= 0.0) {
-        return 0.0;
-    }
-    x.clamp(-lim, lim)
 }
 
 impl PilBridge {
@@ -350,7 +338,7 @@ impl PilBridge {
             return Err("internal: QEMU handle lost".into());
         };
         let mut bridge = PilBridge {
-            devices: devices.clone(),
+            devices: crate::flight::ctl_devices(devices),
             last: Inputs::default(),
             child,
             to_target,
@@ -439,54 +427,15 @@ impl PilBridge {
     }
 
     fn read_inputs(&mut self) -> Inputs {
-        // The same reads, in the same order, with the same error handling as
-        // `tst_controller::Runner::tick`.
-        let d = &mut self.devices;
-        let mut re = ReadErrors::default();
-        let mut inp = self.last;
-        match d.clock.now_us() {
-            Ok(t) => inp.t_us = t,
-            Err(_) => re.clock = true,
-        }
-        match d.tug.read_attitude() {
-            Ok(s) => inp.tug = s,
-            Err(_) => re.tug = true,
-        }
-        match d.pose.read_pose() {
-            Ok(s) => inp.pose = s,
-            Err(_) => re.pose = true,
-        }
-        match d.tension.read_tension() {
-            Ok(s) => inp.tension = s,
-            Err(_) => re.tension = true,
-        }
-        match d.direction.read_direction() {
-            Ok(s) => inp.direction = s,
-            Err(_) => re.direction = true,
-        }
-        match d.winch.read() {
-            Ok(s) => inp.winch = s,
-            Err(_) => re.winch = true,
-        }
-        match d.offset.read() {
-            Ok(s) => inp.offset = s,
-            Err(_) => re.offset = true,
-        }
-        inp.read_errors = re;
+        // the controller runner's own reads: same order, same error handling
+        let inp = self.devices.read_inputs(&self.last);
         self.last = inp;
         inp
     }
 
     fn write_commands(&mut self, out: &Outputs) -> bool {
-        let d = &mut self.devices;
-        let wl = d.winch.limits();
-        let rate = clamp_sym(out.reel_rate_cmd_m_s, wl.max_rate_m_s);
-        let ol = d.offset.limits();
-        let u = clamp_sym(out.offset_cmd_u_m, ol.travel_m);
-        let v = clamp_sym(out.offset_cmd_v_m, ol.travel_m);
-        let winch_failed = d.winch.command_rate(rate).is_err();
-        let offset_failed = d.offset.command_position(u, v).is_err();
-        !(winch_failed || offset_failed)
+        let w = self.devices.write_commands(out);
+        !(w.winch || w.offset)
     }
 
     fn compare(&mut self, inputs: &Inputs, target: &Outputs) {
