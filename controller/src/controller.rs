@@ -78,11 +78,12 @@ impl Controller {
     /// A controller for a configuration, which is validated first.
     ///
     /// ```
-    /// use tst_controller::{Config, Controller, Inputs, Mode};
-    /// let mut c = Controller::new(Config::scenario_of_record()).unwrap();
+    /// use tst_controller::{Config, ConfigError, Controller, Inputs, Mode};
+    /// let mut c = Controller::new(Config::scenario_of_record())?;
     /// let out = c.step(&Inputs::default());
     /// assert_eq!(out.mode, Mode::Standby);
     /// assert_eq!(out.reel_rate_cmd_m_s, 0.0);
+    /// # Ok::<(), ConfigError>(())
     /// ```
     pub fn new(config: Config) -> Result<Controller, ConfigError> {
         config.validate()?;
