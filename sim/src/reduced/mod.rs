@@ -293,6 +293,24 @@ impl Core {
         ]
     }
 
+    /// [`Core::on_event`] on the winch components `len_ix`, `len_rate_ix` of a reduced
+    /// state vector; true when the tether mode must be resynchronised.
+    pub fn on_event_in<const D: usize>(
+        &mut self,
+        index: usize,
+        t: f64,
+        rising: bool,
+        y: &mut SVector<f64, D>,
+        len_ix: usize,
+        len_rate_ix: usize,
+    ) -> bool {
+        let (mut len, mut len_rate) = (y[len_ix], y[len_rate_ix]);
+        let resync = self.on_event(index, t, rising, &mut len, &mut len_rate);
+        y[len_ix] = len;
+        y[len_rate_ix] = len_rate;
+        resync
+    }
+
     /// Handle a located event: records it, applies stops and breakage to the winch
     /// entries `len`, `len_rate`; returns true when the tether mode must be resynchronised.
     pub fn on_event(

@@ -100,13 +100,10 @@ impl OdeSystem<POINT_POINT_DIM, N_EVENTS> for PointPoint {
     }
 
     fn on_event(&mut self, index: usize, t: f64, rising: bool, y: &mut Y) {
-        let (mut len, mut len_rate) = (y[ix::LEN], y[ix::LEN_RATE]);
-        let resync = self
+        if self
             .core
-            .on_event(index, t, rising, &mut len, &mut len_rate);
-        y[ix::LEN] = len;
-        y[ix::LEN_RATE] = len_rate;
-        if resync {
+            .on_event_in(index, t, rising, y, ix::LEN, ix::LEN_RATE)
+        {
             self.begin(t, y);
         }
     }
