@@ -191,6 +191,9 @@ fn err(field: &'static str, reason: &'static str) -> ConfigError {
     ConfigError { field, reason }
 }
 
+// Out of line: called for every field, inlined it is a quarter of the firmware's
+// start-up code.
+#[inline(never)]
 fn positive(field: &'static str, x: f32) -> Result<(), ConfigError> {
     if !x.is_finite() {
         Err(err(field, "must be finite"))
@@ -201,6 +204,7 @@ fn positive(field: &'static str, x: f32) -> Result<(), ConfigError> {
     }
 }
 
+#[inline(never)]
 fn non_negative(field: &'static str, x: f32) -> Result<(), ConfigError> {
     if !x.is_finite() {
         Err(err(field, "must be finite"))
@@ -211,6 +215,7 @@ fn non_negative(field: &'static str, x: f32) -> Result<(), ConfigError> {
     }
 }
 
+#[inline(never)]
 fn finite3(field: &'static str, v: [f32; 3]) -> Result<(), ConfigError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
@@ -219,6 +224,7 @@ fn finite3(field: &'static str, v: [f32; 3]) -> Result<(), ConfigError> {
     }
 }
 
+#[inline(never)]
 fn unit3(field: &'static str, v: [f32; 3]) -> Result<(), ConfigError> {
     finite3(field, v)?;
     let n = libm::sqrtf(v.iter().map(|x| x * x).sum::<f32>());

@@ -265,7 +265,7 @@ impl Estimator {
         let f_ww = self.inertia_inv_b2 * (skew(&jw) - skew(&w0) * self.inertia_b2);
         f.fixed_view_mut::<3, 3>(3, 3).copy_from(&f_ww);
         let fdt = f * dt;
-        let phi = Mat6::identity() + fdt + fdt * fdt * 0.5;
+        let phi = Mat6::identity() + fdt + mul6(&fdt, &fdt) * 0.5;
 
         let model_torque = w0.cross(&jw).norm() + tau0.norm();
         let eps = self.inertia_uncertainty * model_torque;
@@ -282,7 +282,7 @@ impl Estimator {
         q_mat.fixed_view_mut::<3, 3>(3, 3).copy_from(
             &(self.inertia_inv_b2 * self.inertia_inv_b2.transpose() * (torque_var * dt)),
         );
-        let p = phi * self.p * phi.transpose() + q_mat;
+        let p = sandwich6(&phi, &self.p) + q_mat;
         self.q_nb2 = q_new;
         self.omega_b2_rad_s = w_new;
         self.p = bound_covariance(&((p + p.transpose()) * 0.5));
@@ -308,13 +308,11 @@ impl Estimator {
         }
         let q_pred = self.q_nb2 * exp_map(-self.omega_b2_rad_s * lag);
         let r = rotation_vector(&(q_pred.inverse() * q_nb2_meas));
-        let mut h = Mat3x6::zeros();
-        h.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&Matrix3::identity());
-        h.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&(Matrix3::identity() * -lag));
+        // H = [I, −lag·I]: H·P is the attitude rows minus lag times the rate rows, and
+        // P·Hᵀ = (H·P)ᵀ as P is symmetric, so no product with H is ever formed.
+        let hp: Mat3x6 = self.p.fixed_rows::<3>(0) - self.p.fixed_rows::<3>(3) * lag;
         let r_mat = Matrix3::identity() * self.meas_var_rad2;
-        let s = h * self.p * h.transpose() + r_mat;
+        let s = hp.fixed_columns::<3>(0) - hp.fixed_columns::<3>(3) * lag + r_mat;
         let Some(s_inv) = s.try_inverse() else {
             self.lose_state();
             return self.try_initialise(q_nb2_meas, t_pose_us, lag);
@@ -337,14 +335,18 @@ impl Estimator {
             }
             return PoseOutcome::Rejected;
         }
-        let k: Mat6x3 = self.p * h.transpose() * s_inv;
+        let k: Mat6x3 = hp.transpose() * s_inv;
         let dx: Vec6 = k * r;
         let dtheta = Vector3::new(dx.x, dx.y, dx.z);
         let domega = Vector3::new(dx.w, dx.a, dx.b);
         self.q_nb2 *= exp_map(dtheta);
         self.omega_b2_rad_s = saturate(self.omega_b2_rad_s + domega, 2.0 * self.max_rate_rad_s);
-        let ikh = Mat6::identity() - k * h;
-        let p = ikh * self.p * ikh.transpose() + k * r_mat * k.transpose();
+        let mut kh = Mat6::zeros();
+        kh.fixed_columns_mut::<3>(0).copy_from(&k);
+        kh.fixed_columns_mut::<3>(3).copy_from(&(k * -lag));
+        let ikh = Mat6::identity() - kh;
+        // Joseph form: stays symmetric positive definite in f32.
+        let p = sandwich6(&ikh, &self.p) + k * k.transpose() * self.meas_var_rad2;
         self.p = bound_covariance(&((p + p.transpose()) * 0.5));
         self.accepted = self.accepted.saturating_add(1);
         self.accepted_since_init = self.accepted_since_init.saturating_add(1);
@@ -389,7 +391,7 @@ impl Estimator {
         let mut phi = Mat6::identity();
         phi.fixed_view_mut::<3, 3>(0, 3)
             .copy_from(&(Matrix3::identity() * lag));
-        self.p = bound_covariance(&(phi * p * phi.transpose()));
+        self.p = bound_covariance(&sandwich6(&phi, &p));
         self.q_nb2 = q_meas * exp_map(omega * lag);
         self.omega_b2_rad_s = omega;
         self.initialised = true;
@@ -410,6 +412,19 @@ impl Estimator {
             self.lose_state();
         }
     }
+}
+
+/// `a·b` for 6×6 matrices, out of line: fully unrolled at every call site these products were
+/// most of the firmware's flash; one shared copy runs just as fast.
+#[inline(never)]
+fn mul6(a: &Mat6, b: &Mat6) -> Mat6 {
+    a * b
+}
+
+/// `a·p·aᵀ` for 6×6 matrices (covariance transport), out of line for the same reason.
+#[inline(never)]
+fn sandwich6(a: &Mat6, p: &Mat6) -> Mat6 {
+    mul6(&mul6(a, p), &a.transpose())
 }
 
 /// Keep the covariance finite and its diagonal inside physical bounds.

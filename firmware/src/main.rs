@@ -21,7 +21,6 @@ mod protocol;
 mod stack;
 mod timing;
 
-use core::fmt::Write as _;
 use core::mem::MaybeUninit;
 
 use cortex_m_rt::{entry, exception};
@@ -69,11 +68,41 @@ impl Stats {
     }
 }
 
-/// Print to the semihosting console; a console that fails is not worth stopping for.
-fn console(args: core::fmt::Arguments<'_>) {
-    if let Ok(mut out) = hio::hstdout() {
-        let _ = out.write_fmt(args);
+/// One console line: text pieces and unsigned numbers.
+enum Piece<'a> {
+    Text(&'a str),
+    Num(u32),
+}
+
+/// Print a line to the semihosting console; a console that fails is not worth stopping
+/// for. Hand-rolled instead of `core::fmt`, which cost 3 KiB of flash for four messages.
+fn console(pieces: &[Piece<'_>]) {
+    let Ok(mut out) = hio::hstdout() else {
+        return;
+    };
+    for piece in pieces {
+        let _ = match piece {
+            Piece::Text(s) => out.write_all(s.as_bytes()),
+            Piece::Num(n) => {
+                let mut digits = [0u8; 10];
+                out.write_all(decimal(*n, &mut digits))
+            }
+        };
     }
+}
+
+/// The decimal digits of `n`, written at the end of `buf`.
+fn decimal(mut n: u32, buf: &mut [u8; 10]) -> &[u8] {
+    let mut start = buf.len();
+    for slot in buf.iter_mut().rev() {
+        *slot = b'0' + (n % 10) as u8;
+        n /= 10;
+        start -= 1;
+        if n == 0 {
+            break;
+        }
+    }
+    buf.get(start..).unwrap_or(&[])
 }
 
 /// End the emulation with a status.
@@ -92,22 +121,30 @@ fn exit(ok: bool) -> ! {
 fn print_report(r: &Report, calib: (u32, u32)) {
     let (ci, cc) = calib;
     let mean = if r.ticks > 0 {
-        r.step_systicks_total / u64::from(r.ticks)
+        u32::try_from(r.step_systicks_total / u64::from(r.ticks)).unwrap_or(u32::MAX)
     } else {
         0
     };
-    console(format_args!(
-        "tst-firmware: {} ticks; Controller::step mean {} / max {} SysTick counts \
-         ({} instructions per {} counts); overruns {}; stack used {} of {} B painted\n",
-        r.ticks,
-        mean,
-        r.step_systicks_max,
-        ci,
-        cc,
-        r.overruns,
-        r.stack_used_bytes,
-        r.stack_painted_bytes
-    ));
+    use Piece::{Num, Text};
+    console(&[
+        Text("tst-firmware: "),
+        Num(r.ticks),
+        Text(" ticks; Controller::step mean "),
+        Num(mean),
+        Text(" / max "),
+        Num(r.step_systicks_max),
+        Text(" SysTick counts ("),
+        Num(ci),
+        Text(" instructions per "),
+        Num(cc),
+        Text(" counts); overruns "),
+        Num(r.overruns),
+        Text("; stack used "),
+        Num(r.stack_used_bytes),
+        Text(" of "),
+        Num(r.stack_painted_bytes),
+        Text(" B painted\n"),
+    ]);
 }
 
 #[entry]
@@ -135,10 +172,11 @@ fn main() -> ! {
         cpacr,
     };
     let Some(mut link) = Link::open() else {
-        console(format_args!(
-            "tst-firmware: no PIL link (tst_pil.in/out); stand-alone scene, {} ticks\n",
-            STANDALONE_TICKS
-        ));
+        console(&[
+            Piece::Text("tst-firmware: no PIL link (tst_pil.in/out); stand-alone scene, "),
+            Piece::Num(STANDALONE_TICKS),
+            Piece::Text(" ticks\n"),
+        ]);
         let ok = standalone(CONTROLLER, &mut timer, &painted, calib);
         exit(ok)
     };
@@ -199,7 +237,11 @@ fn main() -> ! {
 
 /// Tell the host what went wrong (if the link still works) and stop.
 fn fail(link: &mut Link, tx: &mut [u8], what: &'static str) -> ! {
-    console(format_args!("tst-firmware: {what}\n"));
+    console(&[
+        Piece::Text("tst-firmware: "),
+        Piece::Text(what),
+        Piece::Text("\n"),
+    ]);
     let _ = link.send(&TargetMsg::Error(what), tx);
     exit(false)
 }
