@@ -55,6 +55,11 @@ pub struct PrecheckReport {
     pub tracking_error_m: f32,
     /// [m] stretch between the mean tension and the slack floor, `(T − T_min) l / EA`
     pub stretch_margin_m: f32,
+    /// [-] in-phase share of a tension-reference modulation at twice the pendulum frequency
+    /// that the reel's tension loop delivers, `Re H(j 2ω_n)` (thrust-fixed mean tension)
+    pub reel_tracking: f32,
+    /// [s] predicted saturated-damping phase (offset bang-bang plus tension modulation)
+    pub saturated_s: f32,
 }
 
 fn inertia(config: &Config) -> Matrix3<f32> {
@@ -111,7 +116,8 @@ pub fn precheck(
     } else {
         t_n
     };
-    let t = t.clamp(0.0, config.tension_working_limit_n);
+    // (max/min, not `clamp`: no panic for an unvalidated configuration)
+    let t = t.min(config.tension_working_limit_n).max(0.0);
     rep.tension_used_n = t;
 
     let w = omega_rel_b2_rad_s;
@@ -127,13 +133,12 @@ pub fn precheck(
     // L·e / (â2ᵀ J â2) — the axial moment of the *end* state, not of the current swing.
     rep.residual_axial_spin_rad_s = residual_axial_spin_rad_s(config, &w, &e);
 
+    // The reel's tension loop and the rooms its reference has around the mean (§4d).
+    let reel = ReelLoop::of(config, t);
+    let dt_up = reel.room_up_n;
+    let dt_dn = reel.room_dn_n;
     // Per-axis authority. Offset channel: τ = T (M2 δ) × e, |δ_j| ≤ δ_max.
     let dmax = config.offset_travel_m;
-    let ref_hi = config.reel_tension_ref_max_n;
-    let ref_lo = config.reel_tension_ref_min_n;
-    let base = t.clamp(ref_lo, ref_hi);
-    let dt_up = (ref_hi - base).max(0.0);
-    let dt_dn = (base - ref_lo).max(0.0);
     let cu = m_u.cross(&e);
     let cv = m_v.cross(&e);
     let ae = a2.cross(&e);
@@ -147,12 +152,12 @@ pub fn precheck(
     {
         let lever = dmax
             * (cu.get(k).copied().unwrap_or(0.0).abs() + cv.get(k).copied().unwrap_or(0.0).abs());
-        let reel = dt_up.max(dt_dn) * ae.get(k).copied().unwrap_or(0.0).abs();
+        let reel_n_m = dt_up.max(dt_dn) * ae.get(k).copied().unwrap_or(0.0).abs();
         if *jk > 0.0 {
             *a_out = if config.offset_enabled {
                 t * lever / jk
             } else {
-                reel / jk
+                reel_n_m / jk
             };
             *a_wl = config.tension_working_limit_n * dmax / jk;
         }
@@ -184,6 +189,11 @@ pub fn precheck(
     }
 
     let k_pend = t * a2_len;
+    // Small-angle pendulum frequency about the slowest axis, and the share of a tension
+    // modulation at twice it (the frequency of `(p2×e)·ω` in a swing) the reel delivers.
+    let omega_n = libm::sqrtf(k_pend / j_perp_max);
+    let rho_swing = reel.tracking(2.0 * omega_n);
+    rep.reel_tracking = rho_swing;
     let energy = 0.5 * w_perp.dot(&(j * w_perp)) + k_pend * (1.0 - crate::math::sin_cos(theta0).1);
     rep.energy_j = energy;
     let omega_a0 = libm::sqrtf(2.0 * energy.max(0.0) / j_swing);
@@ -202,13 +212,14 @@ pub fn precheck(
     };
 
     // Capture: first swing from θ0 toward π. Offset work ∫τ|cos θ|dθ ≤ 2τ, minus the half
-    // torque lost while ramping; reel work η·2|a2|ΔT with η = 1/4 (tension tracking
-    // about one half at the pendulum frequency, times one half for the k_E-limited rise).
+    // torque lost while ramping; reel work η·2|a2|ΔT with η = ρ/2: the reel's tension
+    // loop delivers ρ = Re H(j2ω_n) of the request (§4d), times one half for the
+    // k_E-limited rise.
     let ramp_angle = (omega_a0 * t_ramp).min(core::f32::consts::FRAC_PI_2);
     let w_off = tau_off * (2.0 - 0.5 * ramp_angle);
-    // The thrust fixes the mean tension, so a swing above it must be paid back below it:
-    // the usable modulation is the smaller of the two rooms.
-    let w_mod = 0.25 * 2.0 * a2_len * dt_up.min(dt_dn);
+    // The up-swing asks for more tension and the down-swing that follows for less: the
+    // smaller of the two rooms is credited.
+    let w_mod = 0.5 * rho_swing * 2.0 * a2_len * dt_up.min(dt_dn);
     let capture = 2.0 * k_pend + w_off + w_mod;
     rep.capture_energy_j = capture;
     rep.capturable = energy < capture;
@@ -265,8 +276,6 @@ pub fn precheck(
         NEVER_S
     } else {
         let tumble = Tumble {
-            // taut: the tension may dip to the slack threshold; slack tolerated: to zero
-            swing_n: if follows { t - config.tension_min_n } else { t },
             tension_n: t,
             a2_m: a2_len,
             delta_m: if config.offset_enabled {
@@ -274,18 +283,18 @@ pub fn precheck(
             } else {
                 0.0
             },
-            gain_n_s_m: config.reel_energy_gain_n_s_m,
             follow_m_s: config.winch_max_rate_m_s,
             stage,
+            reel,
         };
-        rep.spin_down_torque_n_m = tumble.torque_n_m(omega_a0);
-        spin_down_time_s(j_swing, omega_a0, omega_cap, &tumble)
+        let tau = tumble.torque_n_m(omega_a0);
+        rep.spin_down_torque_n_m = if tau.is_finite() { tau } else { 0.0 };
+        slow_down_time_s(j_swing, omega_a0, omega_cap, &|w| tumble.torque_n_m(w))
     };
     rep.spin_down_s = t_spin;
     // The capture and damping phases start from the energy the first held swing has.
     let omega_c0 = omega_a0.min(omega_cap);
 
-    let omega_n = libm::sqrtf(k_pend / j_perp_max);
     let omega_thr = config
         .stable_enter_omega_perp_rad_s
         .min(omega_n * config.stable_enter_anchor_angle_rad);
@@ -296,17 +305,27 @@ pub fn precheck(
         } else {
             f32::INFINITY
         };
-        // Saturated (bang-bang) phase: dω_a/dt = −(2/π) η τ/J for a planar swing; the stage
-        // must reverse its full travel every half swing, η = sinc(ω_n t_rev).
+        // Saturated (bang-bang) phase: the offset removes (2/π) η τ ω_a per unit time for a
+        // planar swing, the stage reversing its full travel every half swing,
+        // η = sinc(ω_n t_rev); the tension modulation removes what the reel's loop delivers
+        // of `−k_E (p2×e)·ω` at twice the pendulum frequency (§4d).
         let eta = stage.efficiency(omega_n, tau_off / t);
         rep.swing_efficiency = eta;
+        let swing = Swing {
+            offset_n_m: eta * tau_off,
+            a2_m: a2_len,
+            omega_n_rad_s: omega_n,
+            rho: rho_swing,
+            reel,
+        };
         let t_sat = if omega_c0 <= omega_sat {
             0.0
         } else if eta > 0.0 {
-            core::f32::consts::FRAC_PI_2 * j_perp_max * (omega_c0 - omega_sat) / (eta * tau_off)
+            slow_down_time_s(j_perp_max, omega_c0, omega_sat, &|w| swing.torque_n_m(w))
         } else {
             NEVER_S
         };
+        rep.saturated_s = t_sat;
         // Linear phase: slowest root of J s² + K_d s + K.
         let zeta = kd / (2.0 * libm::sqrtf(k_pend * j_perp_max));
         let sigma = if zeta <= 1.0 {
@@ -324,8 +343,9 @@ pub fn precheck(
         };
         0.5 * t_ramp + t_spin + t_sat + t_lin + config.stable_hold_s
     } else {
-        // Reel only: dθ_a/dt = −η k_E |a2|² θ_a³ / (8J), η = 1/2 (tension tracking).
-        let k_eff = 0.5 * config.reel_energy_gain_n_s_m;
+        // Reel only: dθ_a/dt = −ρ k_E |a2|² θ_a³ / (8J), ρ = Re H(j2ω_n) (§4d; small
+        // swings: the request stays inside the rooms and the slew limit).
+        let k_eff = rho_swing * config.reel_energy_gain_n_s_m;
         let theta_a0 = if omega_n > 0.0 {
             (omega_c0 / omega_n).min(1.0)
         } else {
@@ -415,32 +435,27 @@ impl Stage {
 struct Tumble {
     /// [N] mean (thrust-given) tension
     tension_n: f32,
-    /// [N] largest tension swing below the mean (the tether can only pull)
-    swing_n: f32,
     /// [m] anchor lever `|a2|`
     a2_m: f32,
     /// [m] usable offset travel (torque-limit clipped), 0 without the offset channel
     delta_m: f32,
-    /// [N·s/m] tension modulation gain `k_E`
-    gain_n_s_m: f32,
     /// [m/s] fastest anchor motion along the tether the winch follows (`v_w`)
     follow_m_s: f32,
     stage: Stage,
+    reel: ReelLoop,
 }
 
 impl Tumble {
     /// [N·m] average decelerating torque over one turn at rotation rate `omega` (rad/s).
     ///
-    /// Tension channel: the tether can only pull and the thrust fixes the mean tension at
-    /// `T`; the modulation swings it by at most `ΔT` below (and as much above) the mean, as
-    /// a square wave on the anchor's recession rate `|a2| ω sin θ`:
-    /// `(2/π) |a2| min(ΔT, k_E|a2|ω)`.
+    /// Tension channel: the request `ΔT = −k_E |a2| ω sin θ` (one period per turn) is
+    /// clipped to the reference's rooms around the mean and slew-limited, and the reel's
+    /// tension loop delivers `Re H(jω)` of its fundamental (§4d): `|a2| ρ m̄`.
     /// Offset channel: `(2/π) T δ` times the stage reversal efficiency, the sign changing
     /// twice per turn.
     fn torque_n_m(&self, omega_rad_s: f32) -> f32 {
         let w = omega_rad_s.abs();
         let two_pi = core::f32::consts::FRAC_2_PI;
-        let d_t = self.swing_n.min(self.gain_n_s_m * self.a2_m * w).max(0.0);
         // the modulation is made by the reel: it acts on the share of the anchor's motion
         // the winch can follow
         let follow = if self.a2_m * w > self.follow_m_s {
@@ -448,10 +463,229 @@ impl Tumble {
         } else {
             1.0
         };
-        let tension = two_pi * self.a2_m * d_t * follow;
+        let request_n = self.reel.gain_n_s_m * self.a2_m * w;
+        let tension = self.a2_m * self.reel.in_phase_n(request_n, w) * follow;
         let offset =
             two_pi * self.tension_n * self.delta_m * self.stage.efficiency(w, self.delta_m);
         tension + offset
+    }
+}
+
+/// A captured swing, damped by the saturated offset and the tension modulation.
+#[derive(Debug, Clone, Copy)]
+struct Swing {
+    /// [N·m] saturated offset torque times the stage reversal efficiency, `η τ_max`
+    offset_n_m: f32,
+    /// [m] anchor lever `|a2|`
+    a2_m: f32,
+    /// [rad/s] small-angle pendulum frequency about the slowest axis
+    omega_n_rad_s: f32,
+    /// [-] `Re H(j2ω_n)`, computed once: it does not depend on the amplitude
+    rho: f32,
+    reel: ReelLoop,
+}
+
+impl Swing {
+    /// [N·m] mean decelerating torque on the rate amplitude `omega_a` (rad/s): the power
+    /// removed from the swing over `ω_a` (`E = ½ J ω_a²`, `dE/dt = J ω_a dω_a/dt`).
+    ///
+    /// Offset: `(2/π) η τ`. Tension: with `θ = θ_a sin ω_n t`, `(p2×e)·ω ≈ |a2| θ θ̇ =
+    /// s_a sin 2ω_n t`, `s_a = |a2| ω_a² / (2ω_n)`; the request `k_E s_a sin 2ω_n t`,
+    /// clipped and slew-limited, is delivered at `Re H(j2ω_n)`: power `s_a ρ m̄`.
+    fn torque_n_m(&self, omega_a_rad_s: f32) -> f32 {
+        let w = omega_a_rad_s.abs();
+        let offset = core::f32::consts::FRAC_2_PI * self.offset_n_m;
+        let tension = if self.omega_n_rad_s > 0.0 && w > 0.0 {
+            let s_a = 0.5 * self.a2_m * w * w / self.omega_n_rad_s;
+            s_a * self.rho
+                * self
+                    .reel
+                    .clipped_n(self.reel.gain_n_s_m * s_a, 2.0 * self.omega_n_rad_s)
+                / w
+        } else {
+            0.0
+        };
+        offset + tension
+    }
+}
+
+/// The reel law's tension loop (`reel_law.rs`, `docs/controller.md` §3) seen from its
+/// reference: how much of a modulation request reaches the tension.
+#[derive(Debug, Clone, Copy)]
+struct ReelLoop {
+    /// [N/m] axial stiffness `EA/l` at the planned length
+    stiffness_n_m: f32,
+    /// [kg] reduced mass `m*`
+    reduced_mass_kg: f32,
+    /// [m/(s·N)] proportional gain `2ζ/√(k m*)`
+    kp_m_s_n: f32,
+    /// [m/(s·N·s)] integral gain `β/m*`
+    ki_m_s_n_s: f32,
+    /// [1/s] integrator leak rate
+    leak_per_s: f32,
+    /// [1/s] length-hold gain
+    hold_per_s: f32,
+    /// [s] winch rate-loop lag
+    winch_lag_s: f32,
+    /// [s] tension filter time constant
+    filter_s: f32,
+    /// [s] time constant of the base-tension tracker
+    base_s: f32,
+    /// [N/s] slew limit of the tension reference
+    slew_n_s: f32,
+    /// [N·s/m] modulation gain `k_E`
+    gain_n_s_m: f32,
+    /// [N] room of the reference below the mean (the reel law's scaled floor)
+    room_dn_n: f32,
+    /// [N] room of the reference above the mean
+    room_up_n: f32,
+}
+
+/// `x` when finite, else 0.
+fn finite_or_zero(x: f32) -> f32 {
+    if x.is_finite() {
+        x
+    } else {
+        0.0
+    }
+}
+
+/// Complex product `a·b` of `(re, im)` pairs.
+fn c_mul(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+/// Complex quotient `a/b` of `(re, im)` pairs (non-finite when `b = 0`).
+fn c_div(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+/// [N] `⟨|sin ψ| min(A |sin ψ|, c)⟩` over a period: the component in phase with a
+/// sinusoid of a request of amplitude `amp_n` (N) clipped at `clip_n` (N), per unit
+/// amplitude of the sinusoid; `A/2` unclipped, `(2/π) c` for a square wave.
+fn clipped_in_phase_n(amp_n: f32, clip_n: f32) -> f32 {
+    let c = clip_n.max(0.0);
+    // NaN-safe: only a positive amplitude contributes
+    if amp_n.is_nan() || amp_n <= 0.0 || c.is_nan() {
+        return 0.0;
+    }
+    if amp_n <= c {
+        return 0.5 * amp_n;
+    }
+    if amp_n.is_infinite() {
+        // the square-wave limit
+        return core::f32::consts::FRAC_2_PI * c;
+    }
+    let r = c / amp_n;
+    let cos_psi = libm::sqrtf((1.0 - r * r).max(0.0));
+    // asin through atan2f (libm's asinf works in f64, software on the M4F)
+    let psi0 = libm::atan2f(r, cos_psi);
+    (amp_n * (psi0 - r * cos_psi) + 2.0 * c * cos_psi) / core::f32::consts::PI
+}
+
+impl ReelLoop {
+    /// The loop of `config` around the sustained tension `tension_n` (N).
+    fn of(config: &Config, tension_n: f32) -> ReelLoop {
+        let length_m = config
+            .tether_nominal_length_m
+            .min(config.winch_max_length_m)
+            .max(config.winch_min_length_m);
+        let k = if length_m > 0.0 {
+            config.tether_ea_n / length_m
+        } else {
+            0.0
+        };
+        let m = config.reduced_mass_kg();
+        let km = k * m;
+        // the reel law's floors (`ReelLaw::new`): a weak tow's floor scales down with it
+        let floor_n = config
+            .reel_tension_ref_min_n
+            .min(0.75 * config.nominal_tension_n())
+            .max(config.tension_min_n);
+        let ceiling_n = config.reel_tension_ref_max_n;
+        let base_n = tension_n.min(ceiling_n).max(floor_n);
+        ReelLoop {
+            stiffness_n_m: k,
+            reduced_mass_kg: m,
+            kp_m_s_n: if km > 0.0 {
+                2.0 * config.reel_damping_ratio / libm::sqrtf(km)
+            } else {
+                0.0
+            },
+            ki_m_s_n_s: if m > 0.0 {
+                config.reel_integral_ratio / m
+            } else {
+                0.0
+            },
+            leak_per_s: if config.reel_integral_leak_s > 0.0 {
+                1.0 / config.reel_integral_leak_s
+            } else {
+                0.0
+            },
+            hold_per_s: config.reel_length_hold_gain_per_s,
+            winch_lag_s: config.winch_time_constant_s,
+            filter_s: config.reel_tension_filter_s,
+            base_s: config.reel_base_tension_time_constant_s,
+            slew_n_s: config.reel_tension_ref_rate_n_s,
+            gain_n_s_m: config.reel_energy_gain_n_s_m,
+            // a non-finite bound (an unvalidated configuration) is given no room
+            room_dn_n: finite_or_zero((base_n - floor_n).max(0.0)),
+            room_up_n: finite_or_zero((ceiling_n - base_n).max(0.0)),
+        }
+    }
+
+    /// [-] `Re H(jω)`, the in-phase share of a reference modulation at `omega_rad_s`
+    /// (rad/s) that appears in the tension, in `[0, 1]` (0 for a non-positive frequency).
+    ///
+    /// `m* ρ̈ = T_n − T`, `T = k(ρ − l)`; `l̇ = G(s)(F(s) T − T_ref) − k_L l` lagged by the
+    /// winch, `G = k_P + k_I/(s + 1/τ_leak)`, `F = 1/(1 + τ_f s)`; the reference is the
+    /// base tracker `B = 1/(1 + τ_b s)` of the filtered tension plus the modulation ΔT:
+    /// `H = Q / (1 − ω_a²/ω² + Q F (1 − B))`, `Q = k G / ((s + k_L)(1 + τ_w s))`,
+    /// `ω_a² = k/m*`. `H(0) = 0`: the thrust fixes the mean tension.
+    fn tracking(&self, omega_rad_s: f32) -> f32 {
+        let w = omega_rad_s;
+        if !(w > 0.0 && self.reduced_mass_kg > 0.0) {
+            return 0.0;
+        }
+        let one = (1.0, 0.0);
+        let integral = c_div((self.ki_m_s_n_s, 0.0), (self.leak_per_s, w));
+        let g = (self.kp_m_s_n + integral.0, integral.1);
+        let q = c_div(
+            (self.stiffness_n_m * g.0, self.stiffness_n_m * g.1),
+            c_mul((self.hold_per_s, w), (1.0, self.winch_lag_s * w)),
+        );
+        let f = c_div(one, (1.0, self.filter_s * w));
+        let b = c_div(one, (1.0, self.base_s * w));
+        let qf = c_mul(q, c_mul(f, (1.0 - b.0, -b.1)));
+        let axial = self.stiffness_n_m / self.reduced_mass_kg / (w * w);
+        let h = c_div(q, (1.0 - axial + qf.0, qf.1));
+        if h.0.is_finite() {
+            h.0.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// [N] `ρ m̄` of §4d: the tension change in phase with a sinusoid, per unit of its
+    /// amplitude, that the loop delivers for a request of amplitude `request_n` (N) at
+    /// `omega_rad_s` (rad/s) — slew-limited to `Ṫ_ref,max/ω`, clipped at the room below
+    /// the mean in the half period that asks for less and at the room above in the other,
+    /// times [`Self::tracking`].
+    fn in_phase_n(&self, request_n: f32, omega_rad_s: f32) -> f32 {
+        self.tracking(omega_rad_s.abs()) * self.clipped_n(request_n, omega_rad_s)
+    }
+
+    /// [N] `m̄` of §4d: [`Self::in_phase_n`] before the loop's filtering, per unit amplitude
+    /// of the sinusoid.
+    fn clipped_n(&self, request_n: f32, omega_rad_s: f32) -> f32 {
+        let w = omega_rad_s.abs();
+        let amp = if w > 0.0 && request_n > 0.0 {
+            request_n.min(self.slew_n_s / w)
+        } else {
+            0.0
+        };
+        0.5 * (clipped_in_phase_n(amp, self.room_dn_n) + clipped_in_phase_n(amp, self.room_up_n))
     }
 }
 
@@ -480,23 +714,39 @@ pub fn residual_axial_spin_rad_s(
     }
 }
 
-/// [s] time to decelerate a rotation from `omega0` to `omega1` (rad/s) about an axis of
-/// moment `j` (kg·m²): `∫ J dω / τ(ω)`, midpoint rule on a fixed grid.
-fn spin_down_time_s(j_kg_m2: f32, omega0: f32, omega1: f32, tumble: &Tumble) -> f32 {
-    const STEPS: u16 = 32;
+/// [s] time to decelerate a rotation, or a swing's rate amplitude, from `omega0` to
+/// `omega1` (rad/s) about an axis of moment `j` (kg·m²) under the mean decelerating
+/// torque `torque_n_m(ω)`: `∫ J dω / τ(ω)` by 8-point Gauss–Legendre quadrature (exact
+/// for a constant torque; eight evaluations keep the pre-check's tick inside the
+/// instruction budget, where the former 32-point midpoint rule did not).
+fn slow_down_time_s(
+    j_kg_m2: f32,
+    omega0: f32,
+    omega1: f32,
+    torque_n_m: &dyn Fn(f32) -> f32,
+) -> f32 {
+    // (node, weight) on [−1, 1], positive half; the rule is symmetric
+    const GAUSS_8: [(f32, f32); 4] = [
+        (0.183_434_64, 0.362_683_78),
+        (0.525_532_4, 0.313_706_65),
+        (0.796_666_5, 0.222_381_03),
+        (0.960_289_86, 0.101_228_54),
+    ];
     // NaN-safe: only a finite, positive span is integrated
     if omega0.is_nan() || omega1.is_nan() || omega0 <= omega1 {
         return 0.0;
     }
-    let h = (omega0 - omega1) / f32::from(STEPS);
+    let mid = 0.5 * (omega0 + omega1);
+    let half = 0.5 * (omega0 - omega1);
     let mut t = 0.0_f32;
-    for i in 0..STEPS {
-        let w = omega1 + (f32::from(i) + 0.5) * h;
-        let tau = tumble.torque_n_m(w);
-        if tau.is_nan() || tau <= 0.0 {
-            return NEVER_S;
+    for (x, wt) in GAUSS_8 {
+        for w in [mid - half * x, mid + half * x] {
+            let tau = torque_n_m(w);
+            if tau.is_nan() || tau <= 0.0 {
+                return NEVER_S;
+            }
+            t += j_kg_m2 * half * wt / tau;
         }
-        t += j_kg_m2 * h / tau;
     }
     if t.is_finite() {
         t.min(NEVER_S)

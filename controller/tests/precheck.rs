@@ -118,3 +118,170 @@ fn non_finite_inputs_give_an_uncomputed_report() {
     let r = precheck(&c, Vector3::zeros(), Vector3::zeros(), 13.3, 120.0);
     assert!(!r.computed);
 }
+
+/// 1-D axial loop (as in tests/reel_law.rs: m* ρ̈ = T_n − T, T = EA(ρ−l)/l + C(ρ̇−l̇)/l,
+/// winch lag 0.2 s, ±0.5 m/s², the real reel law at 10 Hz with zero-order hold) driven by
+/// a sinusoidal modulation request `a sin ωt`: the in-phase share of it that reaches the
+/// tension, `2⟨(T − T̄) sin ωt⟩ / a`, over whole periods after the transients.
+fn measured_in_phase_tracking(c: &Config, omega: f64, a: f64) -> f64 {
+    let mut law = tst_controller::ReelLaw::new(c);
+    let (ea, damping, mstar, tn) = (
+        f64::from(c.tether_ea_n),
+        3162.0,
+        f64::from(c.reduced_mass_kg()),
+        f64::from(c.nominal_tension_n()),
+    );
+    let (mut rho, mut rhod, mut l, mut ld) = (50.0 * (1.0 + tn / ea), 0.0f64, 50.0f64, 0.0f64);
+    let mut cmd = 0.0f32;
+    let h = 1.0e-3;
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let (t0, t1) = (6.0 * period, 14.0 * period);
+    let (mut sum_ts, mut sum_t, mut sum_s, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut k = 0u64;
+    loop {
+        let t = k as f64 * h;
+        if t >= t1 {
+            break;
+        }
+        let tension = (ea * (rho - l) / l + damping * (rhod - ld) / l).max(0.0);
+        if k % 100 == 0 {
+            let request = (a * (omega * t).sin()) as f32;
+            let (r, _) = law.desired_rate(Some(tension as f32), Some(l as f32), request, 0.0);
+            cmd = law.limit(cmd, r, Some(l as f32), false, false);
+        }
+        if t >= t0 {
+            let s = (omega * t).sin();
+            sum_ts += tension * s;
+            sum_t += tension;
+            sum_s += s;
+            n += 1.0;
+        }
+        let rhodd = (tn - tension) / mstar;
+        let ldd = ((f64::from(cmd) - ld) / 0.2).clamp(-0.5, 0.5);
+        rho += rhod * h;
+        rhod += rhodd * h;
+        l += ld * h;
+        ld += ldd * h;
+        k += 1;
+    }
+    2.0 * (sum_ts / n - (sum_t / n) * (sum_s / n)) / a
+}
+
+#[test]
+fn reel_tracking_matches_the_reel_law_in_a_one_dimensional_axial_loop() {
+    // docs/precheck.md §4d: the thrust fixes the mean tension, so the reel delivers only
+    // Re H(j2ω_n) ≈ 0.35 of a modulation at twice the record's pendulum frequency.
+    let c = Config::scenario_of_record();
+    let r = precheck(
+        &c,
+        Vector3::new(0.3 * D, 4.0 * D, -2.0 * D),
+        Vector3::x(),
+        c.nominal_tension_n(),
+        120.0,
+    );
+    let omega_2n = 2.0 * (f64::from(c.nominal_tension_n()) * 1.2 / 1300.0).sqrt();
+    let measured = measured_in_phase_tracking(&c, omega_2n, 3.0);
+    eprintln!(
+        "in-phase tracking at {omega_2n:.3} rad/s: predicted {:.3}, 1-D loop {measured:.3}",
+        r.reel_tracking
+    );
+    assert!(r.reel_tracking > 0.25 && r.reel_tracking < 0.45);
+    assert!((f64::from(r.reel_tracking) - measured).abs() < 0.05);
+    // A weak tow on a heavy debris swings slowly: there the integrator leak and the base
+    // tracker matter (grid case 4 deg/s, 10 N, inertia × 3).
+    let mut c = Config::scenario_of_record();
+    c.thrust_n = 10.0;
+    for row in c.debris_inertia_b2_kg_m2.iter_mut() {
+        for x in row.iter_mut() {
+            *x *= 3.0;
+        }
+    }
+    let r = precheck(
+        &c,
+        Vector3::new(0.3 * D, 4.0 * D, 0.0),
+        Vector3::x(),
+        c.nominal_tension_n(),
+        240.0,
+    );
+    let omega_2n = 2.0 * (f64::from(c.nominal_tension_n()) * 1.2 / 3900.0).sqrt();
+    let measured = measured_in_phase_tracking(&c, omega_2n, 1.0);
+    eprintln!(
+        "in-phase tracking at {omega_2n:.3} rad/s: predicted {:.3}, 1-D loop {measured:.3}",
+        r.reel_tracking
+    );
+    assert!((f64::from(r.reel_tracking) - measured).abs() < 0.05);
+}
+
+/// Every number of the report is finite for extreme rates, tensions and reel-loop
+/// parameters, including ones a validated configuration would reject.
+#[test]
+fn every_output_is_finite_for_extreme_inputs_and_reel_parameters() {
+    let finite = |r: &tst_controller::PrecheckReport| {
+        let scalars = [
+            r.time_to_stabilize_s,
+            r.residual_axial_spin_rad_s,
+            r.tension_used_n,
+            r.omega_perp_rad_s,
+            r.anchor_angle_rad,
+            r.energy_j,
+            r.capture_energy_j,
+            r.damping_torque_n_m,
+            r.spin_down_torque_n_m,
+            r.spin_down_s,
+            r.swing_efficiency,
+            r.slack_per_turn_s,
+            r.tracking_error_m,
+            r.stretch_margin_m,
+            r.reel_tracking,
+            r.saturated_s,
+        ];
+        scalars.iter().all(|x| x.is_finite())
+            && r.alpha_max_rad_s2.iter().all(|x| x.is_finite())
+            && r.alpha_max_working_limit_rad_s2
+                .iter()
+                .all(|x| x.is_finite())
+            && (0.0..=1.0).contains(&r.reel_tracking)
+    };
+    let edits: [fn(&mut Config); 16] = [
+        |_| {},
+        |c| c.reel_integral_leak_s = 0.0,
+        |c| c.reel_integral_ratio = 0.0,
+        |c| c.reel_damping_ratio = 0.0,
+        |c| c.reel_tension_ref_rate_n_s = 0.0,
+        |c| c.reel_tension_filter_s = 1.0e6,
+        |c| c.reel_base_tension_time_constant_s = 0.0,
+        |c| c.tether_ea_n = 1.0e12,
+        |c| c.tug_mass_kg = 0.0,
+        |c| {
+            c.reel_tension_ref_min_n = 50.0;
+            c.reel_tension_ref_max_n = 10.0;
+            c.tension_working_limit_n = -1.0;
+        },
+        |c| c.reel_energy_gain_n_s_m = 1.0e30,
+        |c| c.reel_energy_gain_n_s_m = f32::INFINITY,
+        |c| {
+            c.reel_tension_ref_max_n = f32::INFINITY;
+            c.reel_tension_ref_rate_n_s = f32::INFINITY;
+        },
+        |c| c.reel_integral_ratio = f32::NAN,
+        |c| c.offset_enabled = false,
+        |c| {
+            c.offset_enabled = false;
+            c.reel_tension_ref_max_n = f32::INFINITY;
+        },
+    ];
+    let rates = [0.0, 1.0e-6, 0.05, 0.4, 3.0, 1.0e6];
+    let tensions = [13.333, 0.0, -1.0, 1.0e-3, 1.0e30, f32::NAN, f32::INFINITY];
+    for edit in edits {
+        let mut c = Config::scenario_of_record();
+        edit(&mut c);
+        for &w in &rates {
+            for &t in &tensions {
+                for e in [Vector3::x(), Vector3::new(0.3, 1.0, -0.2), Vector3::z()] {
+                    let r = precheck(&c, Vector3::new(0.01, w, -0.5 * w), e, t, 240.0);
+                    assert!(finite(&r), "w {w} T {t} e {e:?}: {r:?}");
+                }
+            }
+        }
+    }
+}

@@ -3,6 +3,8 @@
 //! The verdict "stabilizable within the budget" must agree with the closed-loop outcome in
 //! at least 90% of the cases (issue: capability pre-check validated).
 
+use std::sync::OnceLock;
+
 use nalgebra::Vector3;
 use tst_sim::scenario::Scenario;
 use tst_sim::sim::Policy;
@@ -88,8 +90,14 @@ fn scenario_for(base: &Scenario, c: &Case) -> Scenario {
     Scenario::from_file(f).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The confusion counts of the grid: (true yes, true no, false yes, false no).
+/// The confusion counts of the grid: (true yes, true no, false yes, false no), simulated
+/// once and shared by the tests below.
 fn confusion() -> (usize, usize, usize, usize) {
+    static COUNTS: OnceLock<(usize, usize, usize, usize)> = OnceLock::new();
+    *COUNTS.get_or_init(simulate_grid)
+}
+
+fn simulate_grid() -> (usize, usize, usize, usize) {
     let base = load("detumble.toml");
     let cases = grid();
     assert!(cases.len() >= 50, "{} cases", cases.len());
@@ -146,11 +154,11 @@ fn confusion() -> (usize, usize, usize, usize) {
     (tp, tn, fp, fn_)
 }
 
-/// The issue's target. Not met yet: 50 of 56 (89.3%), every disagreement a case the
-/// pre-check calls "no" that the closed loop stabilizes (docs/precheck.md §7). Run with
-/// `cargo test -p tst-tests --test precheck_grid -- --ignored --nocapture`.
+/// The issue's target: 52 of 56 (92.9%, docs/precheck.md §6). Every disagreement is a
+/// tumble of 32–40 deg/s the pre-check calls "no" and the closed loop brings in through
+/// slack faults and snatch loads. Print the table with
+/// `cargo test --release -p tst-tests --test precheck_grid -- --nocapture`.
 #[test]
-#[ignore = "target not met: 89.3% agreement < 90% (issue 3, docs/precheck.md §7)"]
 fn precheck_verdict_agrees_with_the_simulated_outcome_in_at_least_90_percent_of_cases() {
     let (tp, tn, fp, fn_) = confusion();
     let agree = (tp + tn) as f64 / (tp + tn + fp + fn_) as f64;
