@@ -317,6 +317,8 @@ impl Controller {
         let q_nb2 = self.estimator.q_nb2();
         let omega_b2 = self.estimator.omega_b2_rad_s();
         let est_ok = self.estimator.is_initialised();
+        // the estimator is not touched again this tick
+        let est_converged = self.estimator.is_converged();
         let omega_on_n = tug_state
             .map(|t| t.omega_on_n_rad_s)
             .unwrap_or_else(Vector3::zeros);
@@ -358,7 +360,7 @@ impl Controller {
         };
         let measures = Measures {
             initialised: est_ok && e_b2.is_some(),
-            converged: self.estimator.is_converged() && e_b2.is_some(),
+            converged: est_converged && e_b2.is_some(),
             omega_perp_rad_s: omega_perp,
             anchor_angle_rad: anchor_angle,
         };
@@ -456,8 +458,7 @@ impl Controller {
         // shortens the span, and the stiff tether would turn that into a tension swing.
         // The feed-forward is blended in and out over FEEDFORWARD_BLEND_S: switched on as a
         // step while the anchor already moves it would itself ring the axial mode.
-        let ff_ok = matches!(mode, Mode::Check | Mode::Detumble | Mode::Stable)
-            && self.estimator.is_converged();
+        let ff_ok = matches!(mode, Mode::Check | Mode::Detumble | Mode::Stable) && est_converged;
         let w_step = c.tick_s / FEEDFORWARD_BLEND_S;
         let w = self.mem.feedforward_weight + if ff_ok { w_step } else { -w_step };
         self.mem.feedforward_weight = w.clamp(0.0, 1.0);
@@ -540,7 +541,7 @@ impl Controller {
             faults: self.supervisor.faults(),
             precheck: self.precheck,
             estimator_initialised: est_ok,
-            estimator_converged: self.estimator.is_converged(),
+            estimator_converged: est_converged,
             attitude_sigma_rad: self.estimator.attitude_sigma_rad(),
             rate_sigma_rad_s: self.estimator.rate_sigma_rad_s(),
             pose_accepted_count: self.estimator.accepted_count(),
