@@ -427,8 +427,8 @@ impl Estimator {
     }
 }
 
-/// `a·b` for 6×6 matrices, out of line: fully unrolled at every call site these products were
-/// most of the firmware's flash; one shared copy runs just as fast.
+/// `a·b` for 6×6 matrices, out of line: one shared copy instead of one inlined per call
+/// site (about 1 KB of the firmware's flash), and just as fast.
 #[inline(never)]
 fn mul6(a: &Mat6, b: &Mat6) -> Mat6 {
     a * b
