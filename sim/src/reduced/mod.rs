@@ -268,8 +268,16 @@ impl Core {
         rate
     }
 
-    /// The five event functions of [`crate::model::EventKind`], in its order.
-    pub fn events(&self, span_m: f64, kv_n: f64, tension_n: f64, len_m: f64) -> [f64; N_EVENTS] {
+    /// The five event functions of [`crate::model::EventKind`], in its order, for a span
+    /// `ρ_t`, its rate, and the winch state.
+    pub fn events(
+        &self,
+        span_m: f64,
+        span_rate_m_s: f64,
+        len_m: f64,
+        len_rate_m_s: f64,
+    ) -> [f64; N_EVENTS] {
+        let (kv_n, tension_n) = self.tether(span_m, span_rate_m_s, len_m, len_rate_m_s);
         let w = &self.params.winch;
         let min_stop = if self.discrete.at_min_stop {
             1.0

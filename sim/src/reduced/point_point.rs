@@ -93,10 +93,8 @@ impl OdeSystem<POINT_POINT_DIM, N_EVENTS> for PointPoint {
     }
 
     fn events(&self, _t: f64, y: &Y) -> [f64; N_EVENTS] {
-        let (kv, tension) =
-            self.core
-                .tether(y[ix::RHO], y[ix::RHO_DOT], y[ix::LEN], y[ix::LEN_RATE]);
-        self.core.events(y[ix::RHO], kv, tension, y[ix::LEN])
+        self.core
+            .events(y[ix::RHO], y[ix::RHO_DOT], y[ix::LEN], y[ix::LEN_RATE])
     }
 
     fn on_event(&mut self, index: usize, t: f64, rising: bool, y: &mut Y) {

@@ -169,10 +169,8 @@ impl OdeSystem<POINT_RIGID_DIM, N_EVENTS> for PointRigid {
 
     fn events(&self, _t: f64, y: &Y) -> [f64; N_EVENTS] {
         let g = self.geometry(y);
-        let (kv, tension) =
-            self.core
-                .tether(g.span_m, g.span_rate_m_s, y[ix::LEN], y[ix::LEN_RATE]);
-        self.core.events(g.span_m, kv, tension, y[ix::LEN])
+        self.core
+            .events(g.span_m, g.span_rate_m_s, y[ix::LEN], y[ix::LEN_RATE])
     }
 
     fn on_event(&mut self, index: usize, t: f64, rising: bool, y: &mut Y) {
