@@ -83,6 +83,62 @@ pub struct Discrete {
     pub thrust_scale: f64,
 }
 
+impl Discrete {
+    /// [m/s²] winch acceleration for the commanded reel rate `reel_rate_cmd_m_s` and the
+    /// drum rate `len_rate` (rate loop, limits, stops, faults). Shared by the full and the
+    /// reduced models.
+    pub fn winch_accel(&self, w: &WinchParams, reel_rate_cmd_m_s: f64, len_rate: f64) -> f64 {
+        let target = if let Some(run) = self.winch_runaway_m_s {
+            run
+        } else if self.winch_stalled {
+            return if len_rate == 0.0 {
+                0.0
+            } else {
+                -len_rate / w.tau_s
+            };
+        } else {
+            reel_rate_cmd_m_s.clamp(-w.max_rate_m_s, w.max_rate_m_s)
+        };
+        // A drum resting on a stop stays there until commanded away from it.
+        if (self.at_min_stop && target <= 0.0) || (self.at_max_stop && target >= 0.0) {
+            return 0.0;
+        }
+        ((target - len_rate) / w.tau_s).clamp(-w.max_accel_m_s2, w.max_accel_m_s2)
+    }
+
+    /// Apply a located event of `kind` (falling unless `rising`): stops put the drum
+    /// `len`, `len_rate` on the stop, breakage ends the tether. True when the tether mode
+    /// must be resynchronised from the state. Shared by the full and the reduced models.
+    pub fn apply_event(
+        &mut self,
+        kind: EventKind,
+        rising: bool,
+        w: &WinchParams,
+        len: &mut f64,
+        len_rate: &mut f64,
+    ) -> bool {
+        match kind {
+            EventKind::TautSlack | EventKind::ForceZero => return true,
+            EventKind::WinchMinStop if !rising => {
+                self.at_min_stop = true;
+                *len = w.min_length_m;
+                *len_rate = 0.0;
+            }
+            EventKind::Break if !rising => {
+                self.tether_broken = true;
+                self.tether_taut = false;
+            }
+            EventKind::WinchMaxStop if !rising => {
+                self.at_max_stop = true;
+                *len = w.max_length_m;
+                *len_rate = 0.0;
+            }
+            _ => {}
+        }
+        false
+    }
+}
+
 /// Last located event, kept for tests and telemetry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventRecord {
@@ -290,26 +346,8 @@ impl Model {
 
     /// Winch acceleration [m/s²] and the rate the drum actually has (stops, faults).
     fn winch_accel(&self, len_rate: f64) -> f64 {
-        let w = &self.params.winch;
-        let d = &self.discrete;
-        let target = if let Some(run) = d.winch_runaway_m_s {
-            run
-        } else if d.winch_stalled {
-            return if len_rate == 0.0 {
-                0.0
-            } else {
-                -len_rate / w.tau_s
-            };
-        } else {
-            self.commands
-                .reel_rate_m_s
-                .clamp(-w.max_rate_m_s, w.max_rate_m_s)
-        };
-        // A drum resting on a stop stays there until commanded away from it.
-        if (d.at_min_stop && target <= 0.0) || (d.at_max_stop && target >= 0.0) {
-            return 0.0;
-        }
-        ((target - len_rate) / w.tau_s).clamp(-w.max_accel_m_s2, w.max_accel_m_s2)
+        self.discrete
+            .winch_accel(&self.params.winch, self.commands.reel_rate_m_s, len_rate)
     }
 }
 
@@ -486,24 +524,14 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
             t_s: t,
             rising,
         });
-        let w = self.params.winch;
-        match kind {
-            EventKind::TautSlack | EventKind::ForceZero => self.sync_modes(y),
-            EventKind::WinchMinStop if !rising => {
-                self.discrete.at_min_stop = true;
-                y[idx::LEN] = w.min_length_m;
-                y[idx::LEN_RATE] = 0.0;
-            }
-            EventKind::Break if !rising => {
-                self.discrete.tether_broken = true;
-                self.discrete.tether_taut = false;
-            }
-            EventKind::WinchMaxStop if !rising => {
-                self.discrete.at_max_stop = true;
-                y[idx::LEN] = w.max_length_m;
-                y[idx::LEN_RATE] = 0.0;
-            }
-            _ => {}
+        let (mut len, mut len_rate) = (y[idx::LEN], y[idx::LEN_RATE]);
+        let resync =
+            self.discrete
+                .apply_event(kind, rising, &self.params.winch, &mut len, &mut len_rate);
+        y[idx::LEN] = len;
+        y[idx::LEN_RATE] = len_rate;
+        if resync {
+            self.sync_modes(y);
         }
     }
 }

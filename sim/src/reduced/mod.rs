@@ -234,25 +234,8 @@ impl Core {
 
     /// [m/s²] winch acceleration (rate loop, limits, stops, faults), as the full model.
     pub fn winch_accel(&self, len_rate: f64) -> f64 {
-        let w = &self.params.winch;
-        let d = &self.discrete;
-        let target = if let Some(run) = d.winch_runaway_m_s {
-            run
-        } else if d.winch_stalled {
-            return if len_rate == 0.0 {
-                0.0
-            } else {
-                -len_rate / w.tau_s
-            };
-        } else {
-            self.commands
-                .reel_rate_m_s
-                .clamp(-w.max_rate_m_s, w.max_rate_m_s)
-        };
-        if (d.at_min_stop && target <= 0.0) || (d.at_max_stop && target >= 0.0) {
-            return 0.0;
-        }
-        ((target - len_rate) / w.tau_s).clamp(-w.max_accel_m_s2, w.max_accel_m_s2)
+        self.discrete
+            .winch_accel(&self.params.winch, self.commands.reel_rate_m_s, len_rate)
     }
 
     /// [m/s] debris-side offset rates: the rate-limited first-order servo.
@@ -338,26 +321,8 @@ impl Core {
             t_s: t,
             rising,
         });
-        let w = self.params.winch;
-        match kind {
-            EventKind::TautSlack | EventKind::ForceZero => return true,
-            EventKind::WinchMinStop if !rising => {
-                self.discrete.at_min_stop = true;
-                *len = w.min_length_m;
-                *len_rate = 0.0;
-            }
-            EventKind::Break if !rising => {
-                self.discrete.tether_broken = true;
-                self.discrete.tether_taut = false;
-            }
-            EventKind::WinchMaxStop if !rising => {
-                self.discrete.at_max_stop = true;
-                *len = w.max_length_m;
-                *len_rate = 0.0;
-            }
-            _ => {}
-        }
-        false
+        self.discrete
+            .apply_event(kind, rising, &self.params.winch, len, len_rate)
     }
 
     /// Centre-of-mass positions and velocities of both bodies in `N` from the relative
