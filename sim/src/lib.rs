@@ -32,6 +32,7 @@ pub mod compare;
 pub mod devices;
 pub mod faults;
 pub mod flight;
+pub mod guarantees;
 pub mod integrate;
 pub mod invariants;
 pub mod model;

@@ -11,7 +11,8 @@
 //! sometimes a stretch of clean recorded ticks first. 100,000 cases, about 5 million
 //! controller steps (about 50 per case; docs/fuzzing_and_coverage.md has the numbers).
 //!
-//! Checked on every tick (see [`check_tick`] for the one documented exception):
+//! Checked on every tick (`tst_sim::guarantees::check_tick`, with its one documented
+//! exception):
 //! reel rate finite and within `±winch_max_rate_m_s`; its change per tick within
 //! `winch_max_accel_m_s2 · tick_s`; each offset axis finite, within `±offset_travel_m`, its
 //! change per tick within `offset_max_rate_m_s · tick_s`; every telemetry number finite.
@@ -22,8 +23,9 @@ use std::sync::OnceLock;
 
 use proptest::collection::vec;
 use proptest::prelude::*;
-use tst_controller::{Config, Controller, Inputs, Outputs, Telemetry};
+use tst_controller::{Config, Controller, Inputs, Outputs};
 use tst_sim::flight::{controller_config, runner, FlightComputer, SimRunner};
+use tst_sim::guarantees::check_tick;
 use tst_sim::sim::{Policy, RunOptions, SimError, Simulation};
 use tst_tests::load;
 
@@ -31,91 +33,6 @@ const TICK_US: u64 = 100_000;
 /// Ticks after which the recorded controller is kept as a starting point.
 const SNAP_TICKS: [usize; 5] = [3, 40, 200, 600, 1400];
 const TRACK_TICKS: usize = 1500;
-/// Relative and absolute slack on the per-tick limits (one f32 rounding of `prev + step`).
-const REL: f32 = 1.0e-5;
-const ABS: f32 = 1.0e-7;
-
-// ---- the guarantees ---------------------------------------------------------------------
-
-/// `Err` when `out` (after `prev`) breaks a guarantee of the controller.
-///
-/// Exception, by design (`ReelLaw::limit`): inside the hard-stop margin, or with a stop
-/// flag set, the reel command never points toward the stop, and that rule outranks the
-/// acceleration limit, so the command may jump to exactly zero.
-fn check_tick(c: &Config, prev: &Outputs, out: &Outputs) -> Result<(), String> {
-    let r = out.reel_rate_cmd_m_s;
-    if !r.is_finite() || r.abs() > c.winch_max_rate_m_s {
-        return Err(format!("reel rate {r} outside ±{}", c.winch_max_rate_m_s));
-    }
-    let dr = (r - prev.reel_rate_cmd_m_s).abs();
-    let dr_max = c.winch_max_accel_m_s2 * c.tick_s;
-    if dr > dr_max * (1.0 + REL) + ABS && r != 0.0 {
-        return Err(format!(
-            "reel rate {} -> {r}: change {dr} > {dr_max}",
-            prev.reel_rate_cmd_m_s
-        ));
-    }
-    let step_max = c.offset_max_rate_m_s * c.tick_s;
-    for (axis, x, p) in [
-        ("u", out.offset_cmd_u_m, prev.offset_cmd_u_m),
-        ("v", out.offset_cmd_v_m, prev.offset_cmd_v_m),
-    ] {
-        if !x.is_finite() || x.abs() > c.offset_travel_m {
-            return Err(format!("offset {axis} {x} outside ±{}", c.offset_travel_m));
-        }
-        if (x - p).abs() > step_max * (1.0 + REL) + ABS {
-            return Err(format!(
-                "offset {axis} {p} -> {x}: step {} > {step_max}",
-                (x - p).abs()
-            ));
-        }
-    }
-    telemetry_finite(&out.telemetry)
-}
-
-fn telemetry_finite(t: &Telemetry) -> Result<(), String> {
-    let p = &t.precheck;
-    let scalars = [
-        t.t_s,
-        t.mode_time_s,
-        t.omega_perp_est_rad_s,
-        t.omega_par_est_rad_s,
-        t.anchor_angle_est_rad,
-        t.tension_filtered_n,
-        t.tension_ref_n,
-        t.tension_modulation_n,
-        t.attitude_sigma_rad,
-        t.rate_sigma_rad_s,
-        t.pose_age_s,
-        p.time_to_stabilize_s,
-        p.residual_axial_spin_rad_s,
-        p.tension_used_n,
-        p.omega_perp_rad_s,
-        p.anchor_angle_rad,
-        p.energy_j,
-        p.capture_energy_j,
-        p.damping_torque_n_m,
-    ];
-    let arrays = [
-        &t.q_nb2_est[..],
-        &t.omega_b2_est_rad_s,
-        &t.omega_rel_b2_est_rad_s,
-        &t.e_b2_est,
-        &t.torque_des_b2_n_m,
-        &t.torque_offset_b2_n_m,
-        &p.alpha_max_rad_s2,
-        &p.alpha_max_working_limit_rad_s2,
-    ];
-    if scalars
-        .iter()
-        .chain(arrays.into_iter().flatten())
-        .all(|x| x.is_finite())
-    {
-        Ok(())
-    } else {
-        Err(format!("non-finite telemetry: {t:?}"))
-    }
-}
 
 // ---- recorded runs to start from --------------------------------------------------------
 
