@@ -33,6 +33,7 @@ pub mod devices;
 pub mod faults;
 pub mod flight;
 pub mod guarantees;
+pub mod hostile;
 pub mod integrate;
 pub mod invariants;
 pub mod model;

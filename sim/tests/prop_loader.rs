@@ -9,110 +9,23 @@
 //! table), a section or unknown key inserted, the text truncated, raw bytes spliced in.
 //! 100,000 cases.
 //!
-//! Checked: an `Err` has a non-empty `field` that is not the document root `.`, and a
-//! non-empty reason; an `Ok` re-validates, survives a TOML round trip unchanged, and gives
-//! the model parameters, the initial state and a controller configuration without a panic.
+//! Checked (`tst_sim::hostile::check`, shared with the fuzz target, as are the mutations):
+//! an `Err` has a non-empty `field` that is not the document root `.`, and a non-empty
+//! reason; an `Ok` re-validates, survives a TOML round trip unchanged, and gives the model
+//! parameters, the initial state, a controller configuration and a simulation without a
+//! panic.
 
 use proptest::collection::vec;
 use proptest::prelude::*;
-use tst_controller::Controller;
-use tst_sim::flight::controller_config;
+use tst_sim::hostile::{apply, check, Mutation, Number, EXTRA, SHIPPED, TOKENS};
 use tst_sim::scenario::Scenario;
-
-const SHIPPED: [&str; 3] = [
-    include_str!("../../scenarios/detumble.toml"),
-    include_str!("../../scenarios/tumbling.toml"),
-    include_str!("../../scenarios/free_space.toml"),
-];
-
-const TOKENS: [&str; 44] = [
-    "nan",
-    "-nan",
-    "inf",
-    "-inf",
-    "+inf",
-    "0",
-    "-0.0",
-    "0.0",
-    "1e308",
-    "-1e308",
-    "1e309",
-    "4.9e-324",
-    "1e-320",
-    "-1",
-    "-1.0",
-    "99999999999999999999",
-    "9223372036854775807",
-    "-9223372036854775808",
-    "4294967296",
-    "-4294967297",
-    "true",
-    "\"x\"",
-    "\"\"",
-    "[]",
-    "[1.0]",
-    "[1.0, 2.0]",
-    "[nan, 0.0, 0.0]",
-    "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]",
-    "[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]",
-    "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]",
-    "[[1e308, 1e308, 0.0], [1e308, 1e308, 0.0], [0.0, 0.0, 1e308]]",
-    "{}",
-    "{ a = 1 }",
-    "1979-05-27T07:32:00Z",
-    "\"rk4\"",
-    "\"adaptive\"",
-    "\"planar\"",
-    "\"point-point\"",
-    "\"point-rigid\"",
-    "1e3",
-    "0.001",
-    "1e-12",
-    "2000.0",
-    "5e4",
-];
-
-const EXTRA: [&str; 10] = [
-    "unknown = 1",
-    "[unknown]",
-    "[[tug.thrust.schedule]]\nstart_s = 0.0\nend_s = 10.0\nthrust_n = 5.0",
-    "[[tug.thrust.schedule]]\nstart_s = 5.0\nend_s = 1.0\nthrust_n = 5.0",
-    "[tug.offset]\nactuated = true\naxes_b1 = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\ninitial_m = [0.1, 0.0]\ncommand_m = [0.2, 0.0]\ntravel_m = 0.5\nmax_rate_m_s = 0.1\ntau_s = 0.5",
-    "[controller]\nnominal_debris_inertia_kg_m2 = [[1000.0, 0.0, 0.0], [0.0, 1200.0, 0.0], [0.0, 0.0, 1000.0]]",
-    "[controller]",
-    "[initial]\nsystem_rate_deg_s = [0.0, 0.0, 1.0]",
-    "initial_slack_m = 1.0",
-    "model = \"planar\"",
-];
-
-#[derive(Debug, Clone)]
-enum Number {
-    Negate,
-    Scale(i8),
-    Shift(i8),
-    Bits(u64),
-}
-
-#[derive(Debug, Clone)]
-enum Mutation {
-    /// replace the value of line `.0` by `TOKENS[.1]`
-    Token(usize, usize),
-    /// change the first number of line `.0`
-    Number(usize, Number),
-    Delete(usize),
-    Duplicate(usize, usize),
-    Move(usize, usize),
-    Insert(usize, usize),
-    /// cut the text at this fraction (of 65536)
-    Truncate(u16),
-    /// splice text into line `.0` at char `.1`
-    Splice(usize, usize, String),
-}
 
 fn mutation() -> impl Strategy<Value = Mutation> {
     let line = any::<usize>();
     let number = prop_oneof![
         Just(Number::Negate),
+        Just(Number::Magnify),
+        Just(Number::Shrink),
         any::<i8>().prop_map(Number::Scale),
         any::<i8>().prop_map(Number::Shift),
         any::<u64>().prop_map(Number::Bits),
@@ -129,71 +42,6 @@ fn mutation() -> impl Strategy<Value = Mutation> {
     ]
 }
 
-fn perturb_number(line: &str, n: &Number) -> String {
-    let Some(start) = line.find(|c: char| c.is_ascii_digit()) else {
-        return line.to_string();
-    };
-    let end = line[start..]
-        .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '-' | '+')))
-        .map_or(line.len(), |e| start + e);
-    let Ok(v) = line[start..end].parse::<f64>() else {
-        return line.to_string();
-    };
-    let w = match *n {
-        Number::Negate => -v,
-        Number::Scale(s) => v * f64::from(s) / 16.0,
-        Number::Shift(d) => v + f64::from(d),
-        Number::Bits(b) => f64::from_bits(b),
-    };
-    format!("{}{w:?}{}", &line[..start], &line[end..])
-}
-
-fn apply(text: &str, m: &Mutation) -> String {
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    if lines.is_empty() {
-        lines.push(String::new());
-    }
-    let n = lines.len();
-    match m {
-        Mutation::Token(l, t) => {
-            let line = &mut lines[l % n];
-            if let Some((key, _)) = line.split_once('=') {
-                *line = format!("{key}= {}", TOKENS[*t]);
-            }
-        }
-        Mutation::Number(l, num) => lines[l % n] = perturb_number(&lines[l % n], num),
-        Mutation::Delete(l) => {
-            lines.remove(l % n);
-        }
-        Mutation::Duplicate(a, b) => {
-            let l = lines[a % n].clone();
-            lines.insert(b % (n + 1), l);
-        }
-        Mutation::Move(a, b) => {
-            let l = lines.remove(a % n);
-            lines.insert(b % n, l);
-        }
-        Mutation::Insert(a, e) => lines.insert(a % (n + 1), EXTRA[*e].to_string()),
-        Mutation::Truncate(f) => {
-            let joined = lines.join("\n");
-            let mut at = joined.len() * usize::from(*f) / 65536;
-            while !joined.is_char_boundary(at) {
-                at -= 1;
-            }
-            return joined[..at].to_string();
-        }
-        Mutation::Splice(l, at, s) => {
-            let line = &mut lines[l % n];
-            let mut at = at % (line.len() + 1);
-            while !line.is_char_boundary(at) {
-                at -= 1;
-            }
-            line.insert_str(at, s);
-        }
-    }
-    lines.join("\n")
-}
-
 fn text() -> impl Strategy<Value = String> {
     prop_oneof![
         6 => (0..SHIPPED.len(), vec(mutation(), 1..=5)).prop_map(|(k, ms)| {
@@ -202,36 +50,6 @@ fn text() -> impl Strategy<Value = String> {
         1 => vec(any::<u8>(), 0..256).prop_map(|b| String::from_utf8_lossy(&b).into_owned()),
         1 => "(\\[[a-z.]{0,12}\\]\n|[a-z_]{1,12} = (-?[0-9.e]{1,8}|\"[a-z]{0,4}\"|\\[[0-9., ]{0,12}\\]|true)\n){0,12}",
     ]
-}
-
-/// Panic-free answer check; `Err` describes what is wrong with it.
-fn check(text: &str) -> Result<bool, String> {
-    match Scenario::from_toml_str(text) {
-        Err(e) => {
-            if e.field.is_empty() || e.field == "." || e.reason.is_empty() {
-                Err(format!("error without a field: {e:?}"))
-            } else {
-                Ok(false)
-            }
-        }
-        Ok(s) => {
-            Scenario::from_file(s.file.clone())
-                .map_err(|e| format!("accepted, then rejected: {e}"))?;
-            let again = toml::to_string(&s.file).map_err(|e| format!("serialise: {e}"))?;
-            let t = Scenario::from_toml_str(&again)
-                .map_err(|e| format!("round trip rejected: {e}\n{again}"))?;
-            if t.file != s.file {
-                return Err(format!("round trip changed the scenario:\n{again}"));
-            }
-            let _ = s.model_params();
-            let _ = s.initial_state();
-            let _ = s.integrator();
-            for offset in [false, true] {
-                let _ = Controller::new(controller_config(&s, offset));
-            }
-            Ok(true)
-        }
-    }
 }
 
 proptest! {
