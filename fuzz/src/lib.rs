@@ -12,6 +12,5 @@ pub mod check;
 pub mod controller;
 pub mod loader;
 pub mod tape;
-pub mod track;
 
 pub use tst_controller::{Inputs, Outputs};

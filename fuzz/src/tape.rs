@@ -54,34 +54,4 @@ impl<'a> Tape<'a> {
         self.data = b;
         a
     }
-
-    /// A value derived from `base`: a special float (NaN, ±inf, ±MAX, subnormal, …), raw
-    /// bits, a small perturbation or a scaling.
-    pub fn f32_near(&mut self, base: f32) -> f32 {
-        const SPECIAL: [f32; 16] = [
-            f32::NAN,
-            -f32::NAN,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            0.0,
-            -0.0,
-            f32::MAX,
-            f32::MIN,
-            f32::MIN_POSITIVE,
-            1.0e-40,
-            1.0e30,
-            -1.0e30,
-            1.0e5,
-            -1.0e5,
-            1.0,
-            -1.0,
-        ];
-        let sel = self.u8();
-        match sel {
-            0..=15 => SPECIAL.get(usize::from(sel)).copied().unwrap_or(0.0),
-            16..=47 => f32::from_bits(self.u32()),
-            48..=175 => base + f32::from(self.u8() as i8) * 1.0e-2 * (base.abs() + 1.0),
-            _ => base * f32::from(self.u8() as i8) / 16.0,
-        }
-    }
 }

@@ -1,7 +1,12 @@
-//! Hostile scenario text, shared by the loader's property test
-//! (`sim/tests/prop_loader.rs`) and its fuzz target (`fuzz/src/loader.rs`): the shipped
-//! scenarios, the structured mutations applied to them, and the check of the loader's
-//! answer. One definition, so the two hunt the same bugs and a fix to the check serves both.
+//! Hostile input for the robustness tests, one definition shared by each property test and
+//! its fuzz target, so the two hunt the same bugs and a fix to a check serves both.
+//!
+//! Here: scenario text for the loader (`sim/tests/prop_loader.rs`, `fuzz/src/loader.rs`):
+//! the shipped scenarios, the structured mutations applied to them, and the check of the
+//! loader's answer. [`inputs`]: controller inputs (`tests/tests/prop_controller.rs`,
+//! `fuzz/src/controller.rs`).
+
+pub mod inputs;
 
 use tst_controller::Controller;
 

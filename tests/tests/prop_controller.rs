@@ -17,224 +17,23 @@
 //! `winch_max_accel_m_s2 · tick_s`; each offset axis finite, within `±offset_travel_m`, its
 //! change per tick within `offset_max_rate_m_s · tick_s`; every telemetry number finite.
 
-use std::cell::RefCell;
-use std::rc::Rc;
-use std::sync::OnceLock;
-
 use proptest::collection::vec;
 use proptest::prelude::*;
-use tst_controller::{Config, Controller, Inputs, Outputs};
-use tst_sim::flight::{controller_config, runner, FlightComputer, SimRunner};
+use tst_controller::{Inputs, Outputs};
 use tst_sim::guarantees::check_tick;
-use tst_sim::sim::{Policy, RunOptions, SimError, Simulation};
-use tst_tests::load;
+use tst_sim::hostile::inputs::{
+    tracks, Clock, Corruption, Stamp, Value, N_FIELDS, SNAP_TICKS, SPECIAL, TICK_US, TRACK_TICKS,
+};
 
-const TICK_US: u64 = 100_000;
-/// Ticks after which the recorded controller is kept as a starting point.
-const SNAP_TICKS: [usize; 5] = [3, 40, 200, 600, 1400];
-const TRACK_TICKS: usize = 1500;
+// The recorded runs to start from and the corruptions: `tst_sim::hostile::inputs`, shared
+// with the fuzz target `fuzz/src/controller.rs`.
 
-// ---- recorded runs to start from --------------------------------------------------------
-
-#[derive(Clone)]
-struct Snap {
-    next: usize,
-    controller: Controller,
-    prev: Outputs,
-}
-
-struct Track {
-    config: Config,
-    inputs: Vec<Inputs>,
-    snaps: Vec<Snap>,
-}
-
-#[derive(Default)]
-struct Log {
-    inputs: Vec<Inputs>,
-    snaps: Vec<Snap>,
-}
-
-struct Recorder {
-    runner: SimRunner,
-    log: Rc<RefCell<Log>>,
-}
-
-impl FlightComputer for Recorder {
-    fn tick(&mut self) -> Result<Outputs, String> {
-        let out = self.runner.tick();
-        let mut log = self.log.borrow_mut();
-        log.inputs.push(*self.runner.last_inputs());
-        let k = log.inputs.len();
-        if SNAP_TICKS.contains(&k) {
-            log.snaps.push(Snap {
-                next: k,
-                controller: self.runner.controller().clone(),
-                prev: out,
-            });
-        }
-        Ok(out)
-    }
-}
-
-fn record(name: &str, policy: Policy, seed: u64) -> Track {
-    let s = load(name);
-    let offset = policy == Policy::OffsetReel;
-    let config = controller_config(&s, offset);
-    let log = Rc::new(RefCell::new(Log::default()));
-    let l2 = log.clone();
-    let mut sim = Simulation::with_flight_computer(&s, RunOptions { seed, policy }, |d| {
-        let runner = runner(&s, d, offset).map_err(SimError::ControllerConfig)?;
-        Ok(Some(
-            Box::new(Recorder { runner, log: l2 }) as Box<dyn FlightComputer>
-        ))
-    })
-    .unwrap();
-    for _ in 0..TRACK_TICKS {
-        sim.step().unwrap();
-    }
-    drop(sim);
-    let log = log.take();
-    assert_eq!(log.snaps.len(), SNAP_TICKS.len());
-    let mut snaps = vec![Snap {
-        next: 0,
-        controller: Controller::new(config).unwrap(),
-        prev: Outputs::default(),
-    }];
-    snaps.extend(log.snaps);
-    Track {
-        config,
-        inputs: log.inputs,
-        snaps,
-    }
-}
-
-fn tracks() -> &'static [Track] {
-    static TRACKS: OnceLock<Vec<Track>> = OnceLock::new();
-    TRACKS.get_or_init(|| {
-        vec![
-            record("detumble.toml", Policy::OffsetReel, 1),
-            record("tumbling.toml", Policy::ReelOnly, 2),
-        ]
-    })
-}
-
-fn shift(t: u64, by: i128) -> u64 {
-    (i128::from(t) + by).clamp(0, i128::from(u64::MAX)) as u64
-}
-
-/// The recorded input at `idx` (the last one past the end), its timestamps moved onto `now`.
-fn base(track: &Track, idx: usize, now: u64) -> Inputs {
-    let mut i = track.inputs[idx.min(track.inputs.len() - 1)];
-    let by = i128::from(now) - i128::from(i.t_us);
-    i.t_us = now;
-    for t in [
-        &mut i.tug.t_us,
-        &mut i.pose.t_us,
-        &mut i.tension.t_us,
-        &mut i.direction.t_us,
-        &mut i.winch.t_us,
-        &mut i.offset.t_us,
-    ] {
-        *t = shift(*t, by);
-    }
-    i
-}
-
-// ---- arbitrary ticks --------------------------------------------------------------------
-
-#[derive(Debug, Clone)]
-enum Clock {
-    Next,
-    Same,
-    Back(u32),
-    Forward(u32),
-    Raw(u64),
-}
-
-#[derive(Debug, Clone)]
-enum Value {
-    Special(usize),
-    Bits(u32),
-    Near(i8),
-    Scale(i8),
-}
-
-#[derive(Debug, Clone)]
-enum Stamp {
-    Zero,
-    Max,
-    Raw(u64),
-    Past(u32),
-    Future(u32),
-}
-
+/// One arbitrary tick: clean recorded ticks first, then the clock and the corruption.
 #[derive(Debug, Clone)]
 struct Tick {
     clean_before: u8,
     clock: Clock,
-    read_errors: u8,
-    flags: u16,
-    values: Vec<(u8, Value)>,
-    stamps: Vec<(u8, Stamp)>,
-}
-
-const SPECIAL: [f32; 16] = [
-    f32::NAN,
-    -f32::NAN,
-    f32::INFINITY,
-    f32::NEG_INFINITY,
-    0.0,
-    -0.0,
-    f32::MAX,
-    f32::MIN,
-    f32::MIN_POSITIVE,
-    1.0e-40,
-    1.0e30,
-    -1.0e30,
-    1.0e5,
-    -1.0e5,
-    1.0,
-    -1.0,
-];
-
-fn value(v: &Value, base: f32) -> f32 {
-    match *v {
-        Value::Special(k) => SPECIAL[k],
-        Value::Bits(b) => f32::from_bits(b),
-        Value::Near(d) => base + f32::from(d) * 1.0e-2 * (base.abs() + 1.0),
-        Value::Scale(s) => base * f32::from(s) / 16.0,
-    }
-}
-
-const N_FIELDS: u8 = 25;
-
-fn field(i: &mut Inputs, k: u8) -> &mut f32 {
-    let k = usize::from(k);
-    match k {
-        0..=3 => &mut i.tug.q_nb1[k],
-        4..=6 => &mut i.tug.omega_b1_rad_s[k - 4],
-        7..=9 => &mut i.tug.omega_on_n_rad_s[k - 7],
-        10..=13 => &mut i.pose.q_b1b2[k - 10],
-        14..=16 => &mut i.pose.r_b1_m[k - 14],
-        17 => &mut i.tension.tension_n,
-        18..=20 => &mut i.direction.u_b1[k - 18],
-        21 => &mut i.winch.length_m,
-        22 => &mut i.winch.rate_m_s,
-        23 => &mut i.offset.u_m,
-        _ => &mut i.offset.v_m,
-    }
-}
-
-fn stamp(i: &mut Inputs, k: u8) -> &mut u64 {
-    match k {
-        0 => &mut i.tug.t_us,
-        1 => &mut i.pose.t_us,
-        2 => &mut i.tension.t_us,
-        3 => &mut i.direction.t_us,
-        4 => &mut i.winch.t_us,
-        _ => &mut i.offset.t_us,
-    }
+    corruption: Corruption,
 }
 
 /// Mostly 0 (a clean tick keeps the state meaningful), sometimes one bit, sometimes any.
@@ -279,54 +78,14 @@ fn tick() -> impl Strategy<Value = Tick> {
             |(clean_before, clock, read_errors, flags, values, stamps)| Tick {
                 clean_before,
                 clock,
-                read_errors: read_errors as u8,
-                flags: flags as u16,
-                values,
-                stamps,
+                corruption: Corruption {
+                    read_errors: read_errors as u8,
+                    flags: flags as u16,
+                    values,
+                    stamps,
+                },
             },
         )
-}
-
-fn apply(t: &Tick, track: &Track, idx: usize, now: u64) -> Inputs {
-    let mut i = base(track, idx, now);
-    let e = t.read_errors;
-    let r = &mut i.read_errors;
-    r.clock = e & 1 != 0;
-    r.tug = e & 2 != 0;
-    r.pose = e & 4 != 0;
-    r.tension = e & 8 != 0;
-    r.direction = e & 16 != 0;
-    r.winch = e & 32 != 0;
-    r.offset = e & 64 != 0;
-    let bit = |k: u32| t.flags & (1 << k) != 0;
-    i.tug.valid ^= bit(0);
-    i.pose.valid ^= bit(1);
-    i.tension.valid ^= bit(2);
-    i.direction.valid ^= bit(3);
-    let w = &mut i.winch.faults;
-    w.stalled |= bit(4);
-    w.runaway |= bit(5);
-    w.at_min_stop |= bit(6);
-    w.at_max_stop |= bit(7);
-    w.driver_fault |= bit(8);
-    let o = &mut i.offset.faults;
-    o.u_stuck |= bit(9);
-    o.v_stuck |= bit(10);
-    o.not_homed |= bit(11);
-    for (k, v) in &t.values {
-        let x = field(&mut i, *k);
-        *x = value(v, *x);
-    }
-    for (k, s) in &t.stamps {
-        *stamp(&mut i, *k) = match *s {
-            Stamp::Zero => 0,
-            Stamp::Max => u64::MAX,
-            Stamp::Raw(x) => x,
-            Stamp::Past(d) => now.saturating_sub(u64::from(d)),
-            Stamp::Future(d) => now.saturating_add(u64::from(d)),
-        };
-    }
-    i
 }
 
 /// Run one case; `Err` describes the first violated guarantee.
@@ -337,7 +96,7 @@ fn run_case(track: usize, snap: usize, ticks: &[Tick]) -> Result<usize, String> 
     let mut ctl = snap.controller.clone();
     let mut prev = snap.prev;
     let mut idx = snap.next;
-    let mut now = snap.next.checked_sub(1).map_or(0, |k| track.inputs[k].t_us);
+    let mut now = track.time_before(snap);
     let mut steps = 0;
     let mut step = |inp: &Inputs, prev: &mut Outputs| -> Result<(), String> {
         let out = ctl.step(inp);
@@ -351,17 +110,13 @@ fn run_case(track: usize, snap: usize, ticks: &[Tick]) -> Result<usize, String> 
         for _ in 0..t.clean_before {
             idx += 1;
             now = now.saturating_add(TICK_US);
-            step(&base(track, idx, now), &mut prev)?;
+            step(&track.base(idx, now), &mut prev)?;
         }
-        now = match t.clock {
-            Clock::Next => now.saturating_add(TICK_US),
-            Clock::Same => now,
-            Clock::Back(d) => now.saturating_sub(u64::from(d)),
-            Clock::Forward(d) => now.saturating_add(u64::from(d)),
-            Clock::Raw(x) => x,
-        };
+        now = t.clock.after(now);
         idx += 1;
-        step(&apply(t, track, idx, now), &mut prev)?;
+        let mut inp = track.base(idx, now);
+        t.corruption.apply(&mut inp, now);
+        step(&inp, &mut prev)?;
     }
     Ok(steps)
 }
