@@ -36,7 +36,7 @@ use embedded_hal::{
     spi::SpiDevice,
 };
 use embedded_hal_nb::serial;
-use tst_controller::{Config, Controller, Devices, Runner};
+use tst_controller::{Config, Controller, Runner, RunnerDevices};
 use tst_hal::drivers::{
     as5047::{As5047, As5047Config},
     load_cell::{self, LoadCell, LoadCellConfig},
@@ -358,7 +358,7 @@ impl<H: Hardware> Board<H> {
         } else {
             None
         };
-        let devices = Devices {
+        let devices = RunnerDevices {
             clock: hw.clock.clone(),
             tug: hw.tug,
             pose: hw.pose,

@@ -23,7 +23,7 @@ use tst_link::{DecodeError, EncodeError, HEADER_BYTES};
 
 use crate::stage::StageState;
 
-/// [B] transmit buffer: the largest [`BoardTelemetry`] frame is 327 B (`tests/link.rs` checks it fits).
+/// [B] transmit buffer: the largest [`BoardTelemetry`] frame is 348 B (`tests/link.rs` checks it fits).
 pub const TX_BYTES: usize = 512;
 /// [B] receive buffer: the largest [`SensorMsg`] frame is 56 B.
 pub const RX_BYTES: usize = 128;

@@ -53,7 +53,7 @@ const HSE_HZ: u32 = 8_000_000;
 const ENCODER_SPI_HZ: u32 = 1_000_000;
 /// [Hz] winch H-bridge PWM (above hearing, inside common bridges' 20–50 kHz range).
 const MOTOR_PWM_HZ: u32 = 20_000;
-/// [baud] telemetry UART (USART2 → ST-LINK virtual COM port): the largest frame, 327 B, in 28 ms.
+/// [baud] telemetry UART (USART2 → ST-LINK virtual COM port): the largest frame, 348 B, in 30 ms.
 const TELEMETRY_BAUD: u32 = 115_200;
 /// [baud] sensor link UART (USART1 RX): one byte per 260 µs, longer than the longest
 /// tick, so the polled receiver does not overrun (docs/board.md, "Sensor link").

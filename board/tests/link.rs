@@ -43,8 +43,8 @@ fn the_largest_telemetry_and_sensor_frames_fit_their_buffers() {
     };
     let mut buf = [0u8; 1024];
     let n = tst_link::encode_frame(&worst, &mut buf).map(|f| f.len());
-    assert_eq!(n, Ok(327), "the largest telemetry frame (docs/board.md)");
-    const { assert!(327 <= TX_BYTES) };
+    assert_eq!(n, Ok(348), "the largest telemetry frame (docs/board.md)");
+    const { assert!(348 <= TX_BYTES) };
     let largest_sensor = [
         tug(0),
         SensorMsg::Pose {

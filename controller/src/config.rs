@@ -3,9 +3,13 @@
 //! [`Config`] is the file and wire format (serde): every field is SI and carries its unit
 //! in its name. It is parsed once, by [`Params::new`](crate::Params::new) (which
 //! [`Controller::new`](crate::Controller::new) calls), into one validated parameter set
-//! per module; a bad configuration is refused with a [`FieldError`] that names the field.
+//! per stage; a bad configuration is refused with a [`FieldError`] that names the field.
+//!
+//! The bottom layer of the crate with `math` and `types`: this module imports nothing of
+//! it. The rules on the fields alone are here; the plant quantities derived from them
+//! (`T_n`, `m*`: [`Config::nominal_tension_n`]) are in `plant.rs`, and
+//! [`Config::validate`], which parses, in `params.rs`.
 
-use crate::params::Params;
 use tst_hal::field::{self, finite3, inertia, orthonormal_pair};
 use tst_hal::FieldError;
 
@@ -198,6 +202,10 @@ pub struct Config {
     pub safe_clear_s: f32,
     /// [s] time budget the pre-check judges the detumble against
     pub precheck_budget_s: f32,
+    /// [-] declared uncertainty of the pre-check's time model: a "yes" needs the predicted
+    /// time times `1 + margin` within the budget (`docs/precheck.md` §4e: the loop's time
+    /// scatters with the direction of the initial rate by more than the model's)
+    pub precheck_time_margin: f32,
     /// [s] a clock advancing less than half a tick per tick for longer than this is a fault
     pub clock_frozen_timeout_s: f32,
     /// [s] pose samples arriving with none accepted by the estimator for longer than this
@@ -312,6 +320,7 @@ impl Config {
             overload_timeout_s: 0.3,
             safe_clear_s: 5.0,
             precheck_budget_s: 120.0,
+            precheck_time_margin: 0.15,
             clock_frozen_timeout_s: 1.0,
             pose_rejected_timeout_s: 3.0,
             winch_tracking_error_m_s: 0.01,
@@ -320,40 +329,6 @@ impl Config {
             safe_latch_entries: 3,
             safe_latch_window_s: 600.0,
         }
-    }
-
-    /// [N] steady towing tension `T_n = F m2 / (m1 + m2)`.
-    pub fn nominal_tension_n(&self) -> f32 {
-        let m = self.tug_mass_kg + self.debris_mass_kg;
-        if m > 0.0 {
-            self.thrust_n * self.debris_mass_kg / m
-        } else {
-            0.0
-        }
-    }
-
-    /// [kg] reduced mass of the two bodies `m* = m1 m2 / (m1 + m2)`.
-    pub fn reduced_mass_kg(&self) -> f32 {
-        let m = self.tug_mass_kg + self.debris_mass_kg;
-        if m > 0.0 {
-            self.tug_mass_kg * self.debris_mass_kg / m
-        } else {
-            0.0
-        }
-    }
-
-    /// Check every field; the error names the first offending one.
-    ///
-    /// The same answer as [`Params::new`] (which it runs): `Ok` exactly when a controller
-    /// can be built from this configuration.
-    ///
-    /// ```
-    /// let mut c = tst_controller::Config::scenario_of_record();
-    /// c.tick_s = -1.0;
-    /// assert_eq!(c.validate().unwrap_err().field, "tick_s");
-    /// ```
-    pub fn validate(&self) -> Result<(), FieldError> {
-        Params::new(self).map(|_| ())
     }
 
     /// Every rule on the fields alone, in field order (the parse adds the checks that need
@@ -584,6 +559,12 @@ impl Config {
         r.positive("overload_timeout_s", self.overload_timeout_s);
         r.non_negative("safe_clear_s", self.safe_clear_s);
         r.positive("precheck_budget_s", self.precheck_budget_s);
+        r.non_negative("precheck_time_margin", self.precheck_time_margin);
+        r.require(
+            "precheck_time_margin",
+            self.precheck_time_margin <= 1.0,
+            "must be at most 1",
+        );
     }
 }
 

@@ -1,26 +1,26 @@
 //! The controller core: one pure, deterministic `step(&Inputs) -> Outputs` per tick, as a
-//! chain of stages that pass plain data (`docs/controller.md`, "The flight tick"):
+//! chain of stages that pass plain data, in the order of `docs/architecture.md` §3:
 //!
-//! time base → sensor gate → estimator → measures → actuator tracking → supervisor
-//! (+ pre-check) → offset law → reel law → telemetry.
+//! 1 time base → 2 sensor gate → 3 estimator → 4 measures → 5 actuator tracking →
+//! 6 supervisor → 7 pre-check → 8 offset law → 9 reel law → 10 telemetry.
 //!
-//! Each stage owns its state; what one stage hands the next is a plain struct.
+//! Each stage owns its state and its parameters (parsed once, [`Params::new`]); what one
+//! stage hands the next is a plain struct.
 
 use crate::config::{Config, ConfigError};
-use crate::estimator::{Estimate, Estimator};
-use crate::gate::{Sensed, SensorGate};
 use crate::math::{quat, vec3};
-use crate::measures::Measured;
-use crate::offset_law::OffsetLaw;
-use crate::params::Params;
+use crate::params::{Params, TakeUpParams};
 use crate::precheck::Precheck;
-use crate::reel_law::{ReelInputs, ReelLaw};
-use crate::supervisor::{Health, Measures, Supervisor};
-use crate::telemetry::{record, SupervisorReport, TickData};
-use crate::time::TimeBase;
-use crate::tracking::ActuatorMonitor;
-use crate::types::{Inputs, Mode, Outputs};
-use nalgebra::Vector3;
+use crate::stages::estimator::{Estimate, Estimator};
+use crate::stages::gate::{Sensed, SensorGate};
+use crate::stages::measures::EstimatedMeasures;
+use crate::stages::offset_law::{OffsetLaw, OffsetLawMode};
+use crate::stages::reel_law::{ReelInputs, ReelLaw};
+use crate::stages::supervisor::{EstimateStatus, Health, Supervisor};
+use crate::stages::time::TimeBase;
+use crate::stages::tracking::ActuatorMonitor;
+use crate::telemetry::{record, Outputs, SupervisorReport, TickData};
+use crate::types::{Inputs, Mode};
 
 /// The true debris attitude and rate, for the oracle [`Controller::step_with_truth`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,7 +49,6 @@ impl DebrisTruth {
 /// The flight controller: the tick's stages, each with its own parameters and state.
 #[derive(Debug, Clone)]
 pub struct Controller {
-    config: Config,
     time: TimeBase,
     gate: SensorGate,
     estimator: Estimator,
@@ -58,6 +57,8 @@ pub struct Controller {
     offset_law: OffsetLaw,
     reel_law: ReelLaw,
     monitor: ActuatorMonitor,
+    /// the controller's own parameters: Safe's take-up of a confirmed slack
+    take_up: TakeUpParams,
 }
 
 impl Controller {
@@ -74,7 +75,6 @@ impl Controller {
     pub fn new(config: Config) -> Result<Controller, ConfigError> {
         let p = Params::new(&config)?;
         Ok(Controller {
-            config,
             time: TimeBase::new(p.time()),
             gate: SensorGate::new(p.gate()),
             estimator: Estimator::new(p.estimator()),
@@ -83,6 +83,7 @@ impl Controller {
             offset_law: OffsetLaw::new(p.offset()),
             reel_law: ReelLaw::new(p.reel()),
             monitor: ActuatorMonitor::new(p.tracking()),
+            take_up: TakeUpParams::of(&config),
         })
     }
 
@@ -96,11 +97,6 @@ impl Controller {
         self.offset_law.reset();
         self.reel_law.reset();
         self.monitor.reset();
-    }
-
-    /// The configuration in use.
-    pub fn config(&self) -> &Config {
-        &self.config
     }
 
     /// The estimator (read-only, for tests and telemetry).
@@ -126,11 +122,14 @@ impl Controller {
         if let Some(t) = truth {
             t.replace(&mut estimate);
         }
-        let measured = Measured::of(&estimate, &sensed);
+        let measured = EstimatedMeasures::of(&estimate, &sensed);
         let tracking = self.monitor.update(tick.dt_s, &inputs.last_write, &sensed);
+        // the verdict of the pre-check made for this detumble (last tick's report)
+        self.supervisor
+            .set_tether_refused(self.precheck.refuses_detumble());
         let mode = self.supervisor.update(
             &Health::of(&tick, &sensed, &tracking),
-            &Measures::of(&estimate, &measured),
+            &EstimateStatus::of(&estimate, &measured),
         );
         let precheck = self.precheck.update(
             self.supervisor.precheck_due(),
@@ -138,6 +137,11 @@ impl Controller {
             mode,
             &measured,
             sensed.tension_n,
+            sensed
+                .pose
+                .as_ref()
+                .filter(|f| f.is_new)
+                .map(|f| (f.t_us, f.r_b1_m.norm())),
         );
         let (offset_mode, reel_mode) = law_modes(mode, estimate.converged);
         let offset = self.offset_law.update(
@@ -158,7 +162,7 @@ impl Controller {
             winch: sensed.winch,
             stage_velocity_b2_m_s: offset.stage_velocity_b2_m_s,
             take_up_slack_m: if mode == Mode::Safe
-                && self.config.safe_take_up_slack
+                && self.take_up.enabled()
                 && self.supervisor.faults().tether_only()
             {
                 self.slack_seen_by_pose(&sensed)
@@ -193,22 +197,18 @@ impl Controller {
     }
 }
 
-/// [-] how much shorter than the deployed length the pose sensor must see the span before
-/// Safe takes up slack, in σ of its position noise (`pose_position_sigma_m`; 0.2 m in the
-/// scenario of record).
-pub const SLACK_CONFIRM_SIGMAS: f32 = 4.0;
-
 impl Controller {
     /// [m] the slack the pose sensor confirms (0 when it does not): the deployed length
     /// minus the span from the tug's exit to the debris anchor, beyond
-    /// [`SLACK_CONFIRM_SIGMAS`] σ of the pose position noise. A load cell that reads low on a
+    /// [`SLACK_CONFIRM_SIGMAS`](crate::params::SLACK_CONFIRM_SIGMAS) σ of the pose position
+    /// noise. A load cell that reads low on a
     /// taut tether must not make Safe reel in against it.
     fn slack_seen_by_pose(&self, sensed: &Sensed) -> f32 {
         match (&sensed.pose, &sensed.winch) {
             (Some(f), Some(w)) => {
-                let a1 = Vector3::from(self.config.tug_exit_a1_b1_m);
+                let a1 = self.take_up.tug_exit_a1_b1_m();
                 let span_m = (a1 - f.r_b1_m - f.q_b1b2 * sensed.p2_b2_m).norm();
-                let margin_m = SLACK_CONFIRM_SIGMAS * self.config.pose_position_sigma_m;
+                let margin_m = self.take_up.margin_m();
                 let slack_m = w.length_m - margin_m - span_m;
                 if slack_m.is_finite() {
                     slack_m.max(0.0)
@@ -223,15 +223,24 @@ impl Controller {
 
 /// What each law is told to do in `mode`: the offset law's mode and the reel law's.
 ///
-/// Two cases differ from the supervisor's mode. Standby holds the offset where it is, as
-/// Safe does: the reel is parked, so a moving anchor would change a span nothing follows
+/// The offset law holds the anchor in Safe and Standby, re-centres it in Check and damps
+/// in Detumble and Stable. Two cases differ from the supervisor's mode. Standby holds the
+/// offset where it is, as Safe does: the reel is parked, so a moving anchor would change a span nothing follows
 /// (the anchor is re-centred in Check, with the tension loop running). And in Detumble or
 /// Stable the laws act only on a converged estimate: unconverged, both behave as in Check
 /// (the offset re-centred within its limits, the reel a plain tension loop, no modulation).
-pub fn law_modes(mode: Mode, converged: bool) -> (Mode, Mode) {
-    match mode {
-        Mode::Standby => (Mode::Safe, Mode::Standby),
-        Mode::Detumble | Mode::Stable if !converged => (Mode::Check, Mode::Check),
-        m => (m, m),
-    }
+pub fn law_modes(mode: Mode, converged: bool) -> (OffsetLawMode, Mode) {
+    let reel = match mode {
+        Mode::Detumble | Mode::Stable if !converged => Mode::Check,
+        // keeping the tether taut is Check's reel work: tension loop, feed-forward
+        Mode::Taut => Mode::Check,
+        m => m,
+    };
+    let offset = match reel {
+        Mode::Standby | Mode::Safe => OffsetLawMode::Hold,
+        Mode::Check => OffsetLawMode::Recentre,
+        Mode::Detumble | Mode::Stable => OffsetLawMode::Damp,
+        Mode::Taut => OffsetLawMode::Recentre,
+    };
+    (offset, reel)
 }

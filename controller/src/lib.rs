@@ -5,11 +5,27 @@
 //! actuator limits. [`Runner`] does the HAL I/O around it.
 //!
 //! The tick is a chain of stages passing plain data, each owning its state and its own
-//! parameters (parsed once from [`Config`] by [`Params::new`]): [`time`] (time base) →
-//! [`gate`] (sensor gate) → [`estimator`] (MEKF for debris attitude and rate) →
-//! [`measures`] → [`supervisor`] (modes and faults; [`precheck`](mod@precheck), the capability
-//! estimate), fed by [`tracking`] (the actuators against their models) → [`offset_law`] →
-//! [`reel_law`] → [`telemetry`]. [`runner`] does the I/O.
+//! parameters (parsed once from [`Config`] by [`Params::new`]), in the order of
+//! `docs/architecture.md` §3: 1 [`time`] (time base) → 2 [`gate`] (sensor gate) →
+//! 3 [`estimator`] (MEKF for debris attitude and rate) → 4 [`measures`] → 5 [`tracking`]
+//! (the actuators against their models) → 6 [`supervisor`] (modes and faults) →
+//! 7 [`precheck`](mod@precheck) (the capability estimate) → 8 [`offset_law`] →
+//! 9 [`reel_law`] → 10 [`telemetry`]. [`runner`] does the I/O.
+//!
+//! # Layers
+//!
+//! Modules import one way, from the bottom up (no file imports a file of a layer above
+//! it, nor a later stage; `testkit/tests/flight_module_graph.rs` fails on any cycle):
+//!
+//! 1. `math` (the numeric helpers), [`types`] (the inputs, [`Mode`], [`FaultFlags`]) and
+//!    [`config`] (the serde [`Config`] and its field rules): import nothing of the crate;
+//! 2. [`plant`]: the plant quantities several stages share ([`Plant`]);
+//! 3. [`stages`]: the stages 1–6, 8 and 9, each importing only the stages before it;
+//! 4. [`precheck`](mod@precheck) (stage 7: its parameters, the formula, the reel-loop
+//!    model) and [`telemetry`] (stage 10, with [`Telemetry`] and [`Outputs`]);
+//! 5. [`params`] ([`Params`], the configuration parsed once) and the [`Controller`];
+//! 6. [`runner`] (the HAL I/O around the controller).
+//!
 //! Design and derivations: `docs/controller.md`, `docs/precheck.md`.
 //!
 //! # One tick at a time
@@ -91,23 +107,25 @@
     clippy::indexing_slicing
 )]
 
+// layer 1: imports nothing of the crate
 pub mod config;
-mod controller;
-pub mod estimator;
-pub mod gate;
-pub mod inertia_id;
 mod math;
-pub mod measures;
-pub mod offset_law;
-pub mod params;
-pub mod precheck;
-pub mod reel_law;
-pub mod runner;
-pub mod supervisor;
-pub mod telemetry;
-pub mod time;
-pub mod tracking;
 pub mod types;
+// layer 2
+pub mod plant;
+// layer 3: the stages, in tick order
+pub mod stages;
+// layer 4
+pub mod precheck;
+pub mod telemetry;
+// layer 5
+mod controller;
+pub mod params;
+// layer 6
+pub mod runner;
+
+pub use stages::estimator::inertia_id;
+pub use stages::{estimator, gate, measures, offset_law, reel_law, supervisor, time, tracking};
 
 pub use config::{Config, ConfigError};
 pub use controller::{law_modes, Controller, DebrisTruth};
@@ -116,16 +134,19 @@ pub use estimator::{
 };
 pub use gate::{GateParams, Sensed, SensorGate};
 pub use inertia_id::{InertiaId, InertiaIdParams};
-pub use measures::Measured;
-pub use offset_law::{OffsetCommand, OffsetLaw, OffsetParams};
-pub use params::{Anchor, DebrisInertia, Params};
-pub use precheck::{precheck, Precheck, PrecheckParams, PrecheckReport, NEVER_S};
+pub use measures::EstimatedMeasures;
+pub use offset_law::{OffsetCommand, OffsetLaw, OffsetLawMode, OffsetParams};
+pub use params::{Params, TakeUpParams};
+pub use plant::{Anchor, DebrisInertia, Plant};
+pub use precheck::{
+    precheck, precheck_approaching, Precheck, PrecheckLimit, PrecheckParams, PrecheckReport,
+    NEVER_S,
+};
 pub use reel_law::{ReelCommand, ReelInputs, ReelLaw, ReelParams, ReelTerms};
-pub use runner::{Devices, Parts, Runner};
-pub use supervisor::{Health, Measures, Supervisor, SupervisorParams};
+pub use runner::{Parts, Runner, RunnerDevices};
+pub use supervisor::{EstimateStatus, Health, Supervisor, SupervisorParams};
+pub use telemetry::{Outputs, Telemetry};
 pub use time::{Tick, TimeBase, TimeParams};
 pub use tracking::{ActuatorMonitor, Tracking, TrackingParams};
 pub use tst_hal::FieldError;
-pub use types::{
-    FaultFlags, Inputs, Mode, Outputs, ReadErrors, Telemetry, WriteErrors, WriteReport,
-};
+pub use types::{FaultFlags, Inputs, Mode, ReadErrors, WriteErrors, WriteReport};

@@ -1,147 +1,73 @@
-//! The configuration parsed once: one validated parameter set per module, and the plant
-//! quantities several of them share (anchor geometry, debris inertia, towing tension).
+//! The configuration parsed once: the plant, and one validated parameter set per stage.
 //!
-//! [`Params::new`] runs every field rule of [`Config`], converts each quantity once (arrays
-//! to `nalgebra` types, the inertia and its inverse, the towing tension) and hands each
-//! module only its own set. A derived value comes from the module that owns it: the reel
-//! law's tension floors, for instance, are read by the pre-check from [`ReelParams`], not
-//! recomputed. The parameter types have private fields and no other constructor, so a
-//! module never sees an unvalidated value and none needs a fallback.
+//! [`Params::new`] runs every field rule of [`Config`], derives the plant quantities once
+//! ([`Plant`]: anchor geometry, inertia and its inverse, `T_n`, `m*`, the pendulum's
+//! stiffness and critical damping) and hands each stage only its own set, built from the
+//! configuration and the plant. It is the one place that sees every stage's parameters:
+//! the pre-check, which predicts the laws, gets copies of their derived gains from here
+//! (`LawGains`), so no stage reads another's. The parameter types have private fields
+//! and no other constructor, so a stage never sees an unvalidated value and none needs a
+//! fallback.
 
 use crate::config::Config;
-use crate::estimator::EstimatorParams;
-use crate::gate::GateParams;
-use crate::offset_law::OffsetParams;
-use crate::precheck::PrecheckParams;
-use crate::reel_law::ReelParams;
-use crate::supervisor::SupervisorParams;
-use crate::time::TimeParams;
-use crate::tracking::TrackingParams;
-use nalgebra::{Matrix3, Vector3};
+use crate::plant::Plant;
+use crate::precheck::{LawGains, PrecheckParams, ReelLoop};
+use crate::stages::estimator::EstimatorParams;
+use crate::stages::gate::GateParams;
+use crate::stages::offset_law::OffsetParams;
+use crate::stages::reel_law::ReelParams;
+use crate::stages::supervisor::SupervisorParams;
+use crate::stages::time::TimeParams;
+use crate::stages::tracking::TrackingParams;
+use nalgebra::Vector3;
 use tst_hal::FieldError;
 
-/// [m] The debris-side anchor: `p2 = a2 + u m_u + v m_v` in `B2` (SPEC §3, offset actuator).
+/// [-] how much shorter than the deployed length the pose sensor must see the span before
+/// Safe takes up slack, in σ of its position noise (`pose_position_sigma_m`; 0.2 m in the
+/// scenario of record).
+pub const SLACK_CONFIRM_SIGMAS: f32 = 4.0;
+
+/// The controller's own parameters (beyond its stages'): when Safe takes up the slack the
+/// pose sensor confirms (`Config::safe_take_up_slack`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Anchor {
-    /// [m] anchor at zero offset, from `C2`, in `B2`
-    a2_b2_m: Vector3<f32>,
-    /// [-] `a2 / |a2|` (the validated lever is not zero)
-    a2_hat_b2: Vector3<f32>,
-    /// [-] first stage axis `m_u` (unit) in `B2`
-    axis_u_b2: Vector3<f32>,
-    /// [-] second stage axis `m_v` (unit, ⟂ `m_u`) in `B2`
-    axis_v_b2: Vector3<f32>,
+pub struct TakeUpParams {
+    /// [-] Safe for a slack or broken tether alone takes up the confirmed slack
+    enabled: bool,
+    /// [m] tether exit on the tug, from `C1`, in `B1`
+    tug_exit_a1_b1_m: Vector3<f32>,
+    /// [m] margin the span must be short of the deployed length by,
+    /// [`SLACK_CONFIRM_SIGMAS`] σ of the pose position noise
+    margin_m: f32,
 }
 
-impl Anchor {
-    fn of(config: &Config) -> Anchor {
-        let a2 = Vector3::from(config.anchor_a2_b2_m);
-        Anchor {
-            a2_b2_m: a2,
-            a2_hat_b2: a2 / a2.norm(),
-            axis_u_b2: Vector3::from(config.offset_axis_u_b2),
-            axis_v_b2: Vector3::from(config.offset_axis_v_b2),
+impl TakeUpParams {
+    /// The take-up's parameters (the controller parses them with the stages', from the
+    /// configuration [`Params::new`] validated).
+    pub(crate) fn of(config: &Config) -> TakeUpParams {
+        TakeUpParams {
+            enabled: config.safe_take_up_slack,
+            tug_exit_a1_b1_m: Vector3::from(config.tug_exit_a1_b1_m),
+            margin_m: SLACK_CONFIRM_SIGMAS * config.pose_position_sigma_m,
         }
     }
 
-    /// [m] anchor at zero offset `a2`, in `B2`.
-    pub fn a2_b2_m(&self) -> Vector3<f32> {
-        self.a2_b2_m
+    /// [-] Safe for a slack or broken tether alone takes up the confirmed slack.
+    pub fn enabled(&self) -> bool {
+        self.enabled
     }
 
-    /// [-] unit vector along the anchor lever, `a2 / |a2|`, in `B2`.
-    pub fn a2_hat_b2(&self) -> Vector3<f32> {
-        self.a2_hat_b2
+    /// [m] tether exit on the tug, from `C1`, in `B1`.
+    pub fn tug_exit_a1_b1_m(&self) -> Vector3<f32> {
+        self.tug_exit_a1_b1_m
     }
 
-    /// [-] first stage axis `m_u`, in `B2`.
-    pub fn axis_u_b2(&self) -> Vector3<f32> {
-        self.axis_u_b2
-    }
-
-    /// [-] second stage axis `m_v`, in `B2`.
-    pub fn axis_v_b2(&self) -> Vector3<f32> {
-        self.axis_v_b2
-    }
-
-    /// [m] anchor position `p2 = a2 + u m_u + v m_v` in `B2` for the offset `(u, v)` [m].
-    #[inline]
-    pub fn p2_b2_m(&self, u_m: f32, v_m: f32) -> Vector3<f32> {
-        self.a2_b2_m + self.axis_u_b2 * u_m + self.axis_v_b2 * v_m
-    }
-
-    /// [m] the offset part `M2 δ = u m_u + v m_v` in `B2`.
-    #[inline]
-    pub fn offset_b2_m(&self, u_m: f32, v_m: f32) -> Vector3<f32> {
-        self.axis_u_b2 * u_m + self.axis_v_b2 * v_m
+    /// [m] how much shorter than the deployed length the span must be seen.
+    pub fn margin_m(&self) -> f32 {
+        self.margin_m
     }
 }
 
-/// [kg·m²] The debris's nominal inertia `J` about `C2` in `B2`, and its inverse.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DebrisInertia {
-    /// [kg·m²] `J`
-    j_b2: Matrix3<f32>,
-    /// [1/(kg·m²)] `J⁻¹`
-    j_inv_b2: Matrix3<f32>,
-    /// [1/(kg·m²)²] `J⁻¹ J⁻ᵀ` (the estimator's rate process noise per unit torque variance)
-    j_inv_j_inv_t_b2: Matrix3<f32>,
-}
-
-impl DebrisInertia {
-    fn of(config: &Config) -> Result<DebrisInertia, FieldError> {
-        let [[a, b, c], [d, e, f], [g, h, i]] = config.debris_inertia_b2_kg_m2;
-        // row-major, as the configuration writes it
-        let j = Matrix3::new(a, b, c, d, e, f, g, h, i);
-        // Validated positive definite; only an f32 underflow of the determinant is left.
-        let j_inv = j.try_inverse().ok_or(FieldError::new(
-            "debris_inertia_b2_kg_m2",
-            "must be invertible in single precision",
-        ))?;
-        Ok(DebrisInertia {
-            j_b2: j,
-            j_inv_b2: j_inv,
-            j_inv_j_inv_t_b2: j_inv * j_inv.transpose(),
-        })
-    }
-
-    /// [kg·m²] `J` in `B2`.
-    pub fn j_b2(&self) -> &Matrix3<f32> {
-        &self.j_b2
-    }
-
-    /// [1/(kg·m²)] `J⁻¹` in `B2`.
-    pub fn j_inv_b2(&self) -> &Matrix3<f32> {
-        &self.j_inv_b2
-    }
-
-    /// [1/(kg·m²)²] `J⁻¹ J⁻ᵀ` in `B2`.
-    pub fn j_inv_j_inv_t_b2(&self) -> &Matrix3<f32> {
-        &self.j_inv_j_inv_t_b2
-    }
-
-    /// [kg·m²] mean moment about the axes perpendicular to the unit vector `axis`:
-    /// `(tr J − âᵀ J â) / 2`, the moment of the pendulum swing about the towing line.
-    pub fn perpendicular_moment_kg_m2(&self, axis: &Vector3<f32>) -> f32 {
-        0.5 * (self.j_b2.trace() - axis.dot(&(self.j_b2 * axis)))
-    }
-}
-
-/// [N·m·s] critical damping `2√(T_n |a2| J⊥)` of the small-angle pendulum about the
-/// towing line (stiffness `T_n |a2|`, moment `J⊥`): the scale from which the offset and
-/// reel laws derive their damping gains, so every plant gets gains by the same rule
-/// (`docs/controller.md` §2).
-pub fn pendulum_critical_damping_n_m_s(
-    config: &Config,
-    anchor: &Anchor,
-    inertia: &DebrisInertia,
-) -> f32 {
-    let stiffness_n_m = config.nominal_tension_n() * anchor.a2_b2_m.norm();
-    let j_perp = inertia.perpendicular_moment_kg_m2(&anchor.a2_hat_b2);
-    2.0 * libm::sqrtf((stiffness_n_m * j_perp).max(0.0))
-}
-
-/// The parsed configuration: one parameter set per module.
+/// The parsed configuration: the plant and one parameter set per stage.
 ///
 /// ```
 /// use tst_controller::{Config, Params, ReelLaw};
@@ -167,19 +93,20 @@ impl Params {
     #[inline(never)] // start-up code: one copy, not one per caller (firmware flash)
     pub fn new(config: &Config) -> Result<Params, FieldError> {
         config.check_fields()?;
-        let anchor = Anchor::of(config);
-        let inertia = DebrisInertia::of(config)?;
-        let c_crit = pendulum_critical_damping_n_m_s(config, &anchor, &inertia);
-        let reel = ReelParams::of(config, &anchor, c_crit);
-        let swing = inertia.perpendicular_moment_kg_m2(&anchor.a2_hat_b2());
-        let offset = OffsetParams::of(config, anchor, c_crit, swing);
-        let supervisor = SupervisorParams::of(config);
+        let plant = Plant::of(config)?;
+        let reel = ReelParams::of(config, &plant);
+        let offset = OffsetParams::of(config, &plant);
+        let laws = LawGains {
+            offset_damping_gain_n_m_s: offset.damping_gain_n_m_s(),
+            reel: reel_loop(&reel, config.tether_nominal_length_m),
+            slack_guard_n: reel.slack_guard_n(),
+        };
         Ok(Params {
             time: TimeParams::of(config),
-            gate: GateParams::of(config, anchor),
-            estimator: EstimatorParams::of(config, inertia, &reel, &anchor),
-            precheck: PrecheckParams::of(config, inertia, &offset, &reel, &supervisor),
-            supervisor,
+            gate: GateParams::of(config, *plant.anchor()),
+            estimator: EstimatorParams::of(config, &plant),
+            precheck: PrecheckParams::of(config, &plant, &laws),
+            supervisor: SupervisorParams::of(config),
             offset,
             reel,
             tracking: TrackingParams::of(config),
@@ -201,9 +128,19 @@ impl Params {
         &self.estimator
     }
 
+    /// The actuator tracking monitor's parameters.
+    pub fn tracking(&self) -> &TrackingParams {
+        &self.tracking
+    }
+
     /// The supervisor's parameters.
     pub fn supervisor(&self) -> &SupervisorParams {
         &self.supervisor
+    }
+
+    /// The pre-check's parameters.
+    pub fn precheck(&self) -> &PrecheckParams {
+        &self.precheck
     }
 
     /// The offset law's parameters.
@@ -215,14 +152,43 @@ impl Params {
     pub fn reel(&self) -> &ReelParams {
         &self.reel
     }
+}
 
-    /// The pre-check's parameters.
-    pub fn precheck(&self) -> &PrecheckParams {
-        &self.precheck
+/// The reel law's tension loop at the planned length `length_m`, as the pre-check models
+/// it: copies of the law's gains there, rooms zero.
+fn reel_loop(reel: &ReelParams, length_m: f32) -> ReelLoop {
+    // the length the law's gains are scheduled on: inside the winch's range
+    let length_m = reel.length_in_range_m(length_m);
+    ReelLoop {
+        stiffness_n_m: reel.stiffness_n_m(length_m),
+        reduced_mass_kg: reel.reduced_mass_kg(),
+        kp_m_s_n: reel.proportional_gain(length_m),
+        observer_s: reel.observer_time_constant_s(),
+        outer_stiffness_n_m: reel.outer_stiffness_n_m(),
+        outer_damping_n_s_m: reel.outer_damping_n_s_m(),
+        winch_lag_s: reel.winch_lag_s(),
+        base_s: reel.base_tension_time_constant_s(),
+        slew_n_s: reel.tension_ref_rate_n_s(),
+        gain_n_s_m: reel.energy_gain_n_s_m(),
+        floor_n: reel.tension_ref_floor_n(),
+        ceiling_n: reel.tension_ref_ceiling_n(),
+        room_dn_n: 0.0,
+        room_up_n: 0.0,
     }
+}
 
-    /// The actuator tracking monitor's parameters.
-    pub fn tracking(&self) -> &TrackingParams {
-        &self.tracking
+impl Config {
+    /// Check every field; the error names the first offending one.
+    ///
+    /// The same answer as [`Params::new`] (which it runs): `Ok` exactly when a controller
+    /// can be built from this configuration.
+    ///
+    /// ```
+    /// let mut c = tst_controller::Config::scenario_of_record();
+    /// c.tick_s = -1.0;
+    /// assert_eq!(c.validate().unwrap_err().field, "tick_s");
+    /// ```
+    pub fn validate(&self) -> Result<(), FieldError> {
+        Params::new(self).map(|_| ())
     }
 }

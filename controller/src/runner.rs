@@ -3,16 +3,18 @@
 
 use crate::controller::{Controller, DebrisTruth};
 use crate::math::ClampTo;
+use crate::telemetry::Outputs;
 pub use crate::types::WriteErrors;
-use crate::types::{Inputs, Outputs, ReadErrors, WriteReport};
+use crate::types::{Inputs, ReadErrors, WriteReport};
 use tst_hal::{
     Clock, Error, ErrorKind, OffsetActuator, RelativePoseSensor, TensionSensor,
     TetherDirectionSensor, TugAttitudeSensor, Winch,
 };
 
-/// The devices the controller talks to.
+/// The devices a [`Runner`] drives: one per `tst-hal` trait (the simulator's own
+/// simulated set is `tst_sim::devices::Devices`).
 #[derive(Debug)]
-pub struct Devices<C, A, P, T, D, W, O> {
+pub struct RunnerDevices<C, A, P, T, D, W, O> {
     /// Monotonic clock.
     pub clock: C,
     /// Tug attitude (ADCS).
@@ -29,7 +31,7 @@ pub struct Devices<C, A, P, T, D, W, O> {
     pub offset: O,
 }
 
-impl<C, A, P, T, D, W, O> Devices<C, A, P, T, D, W, O>
+impl<C, A, P, T, D, W, O> RunnerDevices<C, A, P, T, D, W, O>
 where
     C: Clock,
     A: TugAttitudeSensor,
@@ -64,7 +66,7 @@ where
         self.write(out, &WriteReport::default()).errors
     }
 
-    /// Write the controller's commands (as [`Devices::write_commands`]) and report what
+    /// Write the controller's commands (as [`RunnerDevices::write_commands`]) and report what
     /// became of them for the controller's next [`Inputs::last_write`]: which writes failed
     /// and the command each device now holds (the one written, within the device's own
     /// limits; the one of `held` where the write failed).
@@ -111,13 +113,13 @@ fn take<T, E: Error>(read: Result<T, E>, slot: &mut T) -> Option<ErrorKind> {
     }
 }
 
-/// Devices and controller handed back by [`Runner::destroy`].
-pub type Parts<C, A, P, T, D, W, O> = (Devices<C, A, P, T, D, W, O>, Controller);
+/// RunnerDevices and controller handed back by [`Runner::destroy`].
+pub type Parts<C, A, P, T, D, W, O> = (RunnerDevices<C, A, P, T, D, W, O>, Controller);
 
 /// Controller plus devices; one [`Runner::tick`] per control period.
 #[derive(Debug)]
 pub struct Runner<C, A, P, T, D, W, O> {
-    devices: Devices<C, A, P, T, D, W, O>,
+    devices: RunnerDevices<C, A, P, T, D, W, O>,
     controller: Controller,
     last: Inputs,
     last_write: WriteReport,
@@ -135,7 +137,7 @@ where
     O: OffsetActuator,
 {
     /// Wrap devices and a controller.
-    pub fn new(devices: Devices<C, A, P, T, D, W, O>, controller: Controller) -> Self {
+    pub fn new(devices: RunnerDevices<C, A, P, T, D, W, O>, controller: Controller) -> Self {
         Runner {
             devices,
             controller,
@@ -203,12 +205,12 @@ where
     }
 
     /// The devices (e.g. to inspect simulated hardware).
-    pub fn devices(&self) -> &Devices<C, A, P, T, D, W, O> {
+    pub fn devices(&self) -> &RunnerDevices<C, A, P, T, D, W, O> {
         &self.devices
     }
 
     /// The devices, mutable.
-    pub fn devices_mut(&mut self) -> &mut Devices<C, A, P, T, D, W, O> {
+    pub fn devices_mut(&mut self) -> &mut RunnerDevices<C, A, P, T, D, W, O> {
         &mut self.devices
     }
 

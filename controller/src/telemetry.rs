@@ -1,17 +1,110 @@
-//! Stage 7 of the tick, telemetry: the record of what the controller knew and decided,
-//! from the data the stages passed on. Stateless; every number finite.
+//! Stage 10 of the tick, telemetry: the record of what the controller knew and decided,
+//! from the data the stages passed on ([`Telemetry`]), returned with the commands and the
+//! mode ([`Outputs`]). Stateless; every number finite.
 
-use crate::estimator::Estimate;
-use crate::gate::Sensed;
 use crate::math::{arr3, quat_array};
-use crate::measures::Measured;
-use crate::offset_law::OffsetCommand;
 use crate::precheck::PrecheckReport;
-use crate::reel_law::ReelCommand;
-use crate::time::Tick;
-use crate::tracking::Tracking;
-use crate::types::{FaultFlags, Telemetry};
+use crate::stages::estimator::{Estimate, IntegrityLoss};
+use crate::stages::gate::Sensed;
+use crate::stages::measures::EstimatedMeasures;
+use crate::stages::offset_law::OffsetCommand;
+use crate::stages::reel_law::ReelCommand;
+use crate::stages::time::Tick;
+use crate::stages::tracking::Tracking;
+use crate::types::{FaultFlags, Mode, ReadErrors, WriteErrors};
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// What the controller knows and decided this tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Telemetry {
+    /// [s] controller time since the first tick
+    pub t_s: f32,
+    /// [s] time in the current mode
+    pub mode_time_s: f32,
+    /// [-] estimated debris attitude `q_NB2`, scalar first
+    pub q_nb2_est: [f32; 4],
+    /// [rad/s] estimated debris inertial body rate in `B2`
+    pub omega_b2_est_rad_s: [f32; 3],
+    /// [rad/s] estimated debris rate relative to `O`, in `B2`
+    pub omega_rel_b2_est_rad_s: [f32; 3],
+    /// [rad/s] estimated rate relative to `O` perpendicular to the tether
+    pub omega_perp_est_rad_s: f32,
+    /// [rad/s] estimated rate relative to `O` along the tether (toward the tug)
+    pub omega_par_est_rad_s: f32,
+    /// [-] estimated unit vector from the debris anchor toward the tug, in `B2`
+    pub e_b2_est: [f32; 3],
+    /// [rad] estimated angle between `p2` and `e`
+    pub anchor_angle_est_rad: f32,
+    /// [N] filtered measured tension
+    pub tension_filtered_n: f32,
+    /// [N] tension reference of the reel law
+    pub tension_ref_n: f32,
+    /// [N] tension modulation `ΔT`
+    pub tension_modulation_n: f32,
+    /// [N·m] desired damping torque on the debris, in `B2`
+    pub torque_des_b2_n_m: [f32; 3],
+    /// [N·m] torque the commanded offset realises (at the measured tension), in `B2`
+    pub torque_offset_b2_n_m: [f32; 3],
+    /// [-] active faults
+    pub faults: FaultFlags,
+    /// [-] last pre-check (`computed` false until Check has run)
+    pub precheck: PrecheckReport,
+    /// [-] the estimator has a state (two pose samples seen)
+    pub estimator_initialised: bool,
+    /// [-] the estimator covariance is below the convergence thresholds
+    pub estimator_converged: bool,
+    /// [rad] 1σ attitude uncertainty (largest axis)
+    pub attitude_sigma_rad: f32,
+    /// [rad/s] 1σ rate uncertainty (largest axis)
+    pub rate_sigma_rad_s: f32,
+    /// [kg·m²] identified debris moments `(J_xx, J_yy, J_zz)` about the `B2` axes
+    pub inertia_est_kg_m2: [f32; 3],
+    /// [kg·m²] their 1σ
+    pub inertia_sigma_kg_m2: [f32; 3],
+    /// [-] pose samples accepted by the gate
+    pub pose_accepted_count: u32,
+    /// [-] pose samples rejected by the gate
+    pub pose_rejected_count: u32,
+    /// [-] re-initialisations after consecutive rejections
+    pub estimator_reinit_count: u32,
+    /// [s] time since the last accepted pose sample
+    pub pose_age_s: f32,
+    /// [-] the tether direction came from the pose sensor this tick (direction sensor unusable)
+    pub direction_from_pose: bool,
+    /// [-] the device reads that failed this tick, and how
+    pub read_errors: ReadErrors,
+    /// [-] the command writes of the previous tick that failed, and how
+    pub write_errors: WriteErrors,
+    /// [-] Check has waited `check_max_s` for the estimator to converge (it waits on: the
+    /// laws never act on an unconverged estimate)
+    pub check_overdue: bool,
+    /// [-] re-initialisations of the estimator after a loss of integrity (a covariance that
+    /// is no longer positive definite, a non-finite or diverged state)
+    pub estimator_integrity_resets: u32,
+    /// [-] why the estimator last lost its integrity
+    pub estimator_last_loss: IntegrityLoss,
+    /// [m/s] winch rate readback minus the rate the held command gives through the drive lag
+    pub winch_tracking_residual_m_s: f32,
+    /// [m] largest offset readback minus the position the held command gives through the
+    /// stage servo, over both axes
+    pub offset_tracking_residual_m: f32,
+}
+
+/// Commands and telemetry of one tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    /// [m/s] reel rate command, positive pays out; finite, within the winch limits
+    pub reel_rate_cmd_m_s: f32,
+    /// [m] offset command along the first stage axis; finite, within travel, rate-limited
+    pub offset_cmd_u_m: f32,
+    /// [m] offset command along the second stage axis; finite, within travel, rate-limited
+    pub offset_cmd_v_m: f32,
+    /// [-] controller mode
+    pub mode: Mode,
+    /// [-] telemetry
+    pub telemetry: Telemetry,
+}
 
 /// What the supervisor reports for the record.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -34,7 +127,7 @@ pub struct TickData<'a> {
     /// [-] estimator
     pub estimate: &'a Estimate,
     /// [-] measures
-    pub measured: &'a Measured,
+    pub measured: &'a EstimatedMeasures,
     /// [-] actuator tracking
     pub tracking: &'a Tracking,
     /// [-] supervisor

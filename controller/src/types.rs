@@ -1,6 +1,9 @@
-//! Plain data exchanged with the controller core: [`Inputs`] in, [`Outputs`] out.
+//! Plain data of the bottom layer: what the controller reads in a tick ([`Inputs`], with
+//! the device errors and the previous tick's writes), and the [`Mode`] and [`FaultFlags`]
+//! the supervisor decides and every later stage reads. Imports nothing of the crate; the
+//! record of a tick ([`Outputs`](crate::Outputs), [`Telemetry`](crate::Telemetry)) is in
+//! `telemetry.rs`, which embeds the stages' outputs.
 
-use crate::precheck::PrecheckReport;
 use serde::{Deserialize, Serialize};
 use tst_hal::{
     ErrorKind, OffsetReading, RelativePoseSample, TensionSample, TetherDirectionSample,
@@ -232,6 +235,12 @@ pub enum Mode {
     Stable,
     /// A fault: offset driven to zero, reel rate to zero.
     Safe,
+    /// The pre-check found the tether cannot be held taut through a detumble (a physical
+    /// limit: the winch cannot follow the anchor, the tow is too weak, …): no detumble; the
+    /// reel keeps the tether taut (tension loop and the anchor's feed-forward, no
+    /// modulation), the offset re-centred, and the pre-check is made again every
+    /// `TAUT_RECHECK_S` (`docs/controller.md` §5).
+    Taut,
 }
 
 impl Mode {
@@ -243,10 +252,11 @@ impl Mode {
             Mode::Detumble => "detumble",
             Mode::Stable => "stable",
             Mode::Safe => "safe",
+            Mode::Taut => "taut",
         }
     }
 
-    /// [-] numeric code for telemetry (Standby 0 … Safe 4).
+    /// [-] numeric code for telemetry (Standby 0 … Safe 4, Taut 5).
     pub fn index(&self) -> u8 {
         match self {
             Mode::Standby => 0,
@@ -254,6 +264,7 @@ impl Mode {
             Mode::Detumble => 2,
             Mode::Stable => 3,
             Mode::Safe => 4,
+            Mode::Taut => 5,
         }
     }
 }
@@ -416,95 +427,4 @@ impl<'de> Deserialize<'de> for FaultFlags {
             Err(serde::de::Error::custom("unknown fault flag"))
         }
     }
-}
-
-/// What the controller knows and decided this tick.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Telemetry {
-    /// [s] controller time since the first tick
-    pub t_s: f32,
-    /// [s] time in the current mode
-    pub mode_time_s: f32,
-    /// [-] estimated debris attitude `q_NB2`, scalar first
-    pub q_nb2_est: [f32; 4],
-    /// [rad/s] estimated debris inertial body rate in `B2`
-    pub omega_b2_est_rad_s: [f32; 3],
-    /// [rad/s] estimated debris rate relative to `O`, in `B2`
-    pub omega_rel_b2_est_rad_s: [f32; 3],
-    /// [rad/s] estimated rate relative to `O` perpendicular to the tether
-    pub omega_perp_est_rad_s: f32,
-    /// [rad/s] estimated rate relative to `O` along the tether (toward the tug)
-    pub omega_par_est_rad_s: f32,
-    /// [-] estimated unit vector from the debris anchor toward the tug, in `B2`
-    pub e_b2_est: [f32; 3],
-    /// [rad] estimated angle between `p2` and `e`
-    pub anchor_angle_est_rad: f32,
-    /// [N] filtered measured tension
-    pub tension_filtered_n: f32,
-    /// [N] tension reference of the reel law
-    pub tension_ref_n: f32,
-    /// [N] tension modulation `ΔT`
-    pub tension_modulation_n: f32,
-    /// [N·m] desired damping torque on the debris, in `B2`
-    pub torque_des_b2_n_m: [f32; 3],
-    /// [N·m] torque the commanded offset realises (at the measured tension), in `B2`
-    pub torque_offset_b2_n_m: [f32; 3],
-    /// [-] active faults
-    pub faults: FaultFlags,
-    /// [-] last pre-check (`computed` false until Check has run)
-    pub precheck: PrecheckReport,
-    /// [-] the estimator has a state (two pose samples seen)
-    pub estimator_initialised: bool,
-    /// [-] the estimator covariance is below the convergence thresholds
-    pub estimator_converged: bool,
-    /// [rad] 1σ attitude uncertainty (largest axis)
-    pub attitude_sigma_rad: f32,
-    /// [rad/s] 1σ rate uncertainty (largest axis)
-    pub rate_sigma_rad_s: f32,
-    /// [kg·m²] identified debris moments `(J_xx, J_yy, J_zz)` about the `B2` axes
-    pub inertia_est_kg_m2: [f32; 3],
-    /// [kg·m²] their 1σ
-    pub inertia_sigma_kg_m2: [f32; 3],
-    /// [-] pose samples accepted by the gate
-    pub pose_accepted_count: u32,
-    /// [-] pose samples rejected by the gate
-    pub pose_rejected_count: u32,
-    /// [-] re-initialisations after consecutive rejections
-    pub estimator_reinit_count: u32,
-    /// [s] time since the last accepted pose sample
-    pub pose_age_s: f32,
-    /// [-] the tether direction came from the pose sensor this tick (direction sensor unusable)
-    pub direction_from_pose: bool,
-    /// [-] the device reads that failed this tick, and how
-    pub read_errors: ReadErrors,
-    /// [-] the command writes of the previous tick that failed, and how
-    pub write_errors: WriteErrors,
-    /// [-] Check has waited `check_max_s` for the estimator to converge (it waits on: the
-    /// laws never act on an unconverged estimate)
-    pub check_overdue: bool,
-    /// [-] re-initialisations of the estimator after a loss of integrity (a covariance that
-    /// is no longer positive definite, a non-finite or diverged state)
-    pub estimator_integrity_resets: u32,
-    /// [-] why the estimator last lost its integrity
-    pub estimator_last_loss: crate::estimator::IntegrityLoss,
-    /// [m/s] winch rate readback minus the rate the held command gives through the drive lag
-    pub winch_tracking_residual_m_s: f32,
-    /// [m] largest offset readback minus the position the held command gives through the
-    /// stage servo, over both axes
-    pub offset_tracking_residual_m: f32,
-}
-
-/// Commands and telemetry of one tick.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Outputs {
-    /// [m/s] reel rate command, positive pays out; finite, within the winch limits
-    pub reel_rate_cmd_m_s: f32,
-    /// [m] offset command along the first stage axis; finite, within travel, rate-limited
-    pub offset_cmd_u_m: f32,
-    /// [m] offset command along the second stage axis; finite, within travel, rate-limited
-    pub offset_cmd_v_m: f32,
-    /// [-] controller mode
-    pub mode: Mode,
-    /// [-] telemetry
-    pub telemetry: Telemetry,
 }

@@ -6,19 +6,22 @@
 mod common;
 use common::*;
 use tst_controller::law_modes;
-use tst_controller::{Config, Health, Measures, Mode, Outputs, Params, Supervisor};
+use tst_controller::{
+    Config, EstimateStatus, Health, Mode, OffsetLawMode, Outputs, Params, Supervisor,
+};
 
 #[test]
 fn the_laws_are_told_check_while_unconverged_and_standby_holds_the_offset() {
-    assert_eq!(law_modes(Mode::Detumble, false), (Mode::Check, Mode::Check));
-    assert_eq!(law_modes(Mode::Stable, false), (Mode::Check, Mode::Check));
-    assert_eq!(
-        law_modes(Mode::Detumble, true),
-        (Mode::Detumble, Mode::Detumble)
-    );
-    assert_eq!(law_modes(Mode::Standby, true), (Mode::Safe, Mode::Standby));
-    assert_eq!(law_modes(Mode::Check, false), (Mode::Check, Mode::Check));
-    assert_eq!(law_modes(Mode::Safe, true), (Mode::Safe, Mode::Safe));
+    use OffsetLawMode::{Damp, Hold, Recentre};
+    assert_eq!(law_modes(Mode::Detumble, false), (Recentre, Mode::Check));
+    assert_eq!(law_modes(Mode::Stable, false), (Recentre, Mode::Check));
+    assert_eq!(law_modes(Mode::Detumble, true), (Damp, Mode::Detumble));
+    assert_eq!(law_modes(Mode::Stable, true), (Damp, Mode::Stable));
+    // Standby holds the offset where it is, as Safe does
+    assert_eq!(law_modes(Mode::Standby, true), (Hold, Mode::Standby));
+    assert_eq!(law_modes(Mode::Check, false), (Recentre, Mode::Check));
+    assert_eq!(law_modes(Mode::Check, true), (Recentre, Mode::Check));
+    assert_eq!(law_modes(Mode::Safe, true), (Hold, Mode::Safe));
 }
 
 #[test]
@@ -147,15 +150,15 @@ fn healthy() -> Health {
     }
 }
 
-fn estimate(converged: bool) -> Measures {
-    Measures {
+fn estimate(converged: bool) -> EstimateStatus {
+    EstimateStatus {
         initialised: true,
         converged,
         pose_accept_age_s: Some(0.0),
         pose_used: true,
         omega_perp_rad_s: 0.0,
         anchor_angle_rad: 0.0,
-        ..Measures::default()
+        ..EstimateStatus::default()
     }
 }
 
@@ -166,7 +169,7 @@ fn detumble_and_stable_leave_for_check_when_the_estimate_is_lost_or_starts_over(
     assert_eq!(s.update(&healthy(), &estimate(false)), Mode::Check);
     assert_eq!(s.update(&healthy(), &estimate(true)), Mode::Detumble);
     // a lost estimate: Check, then (still lost) Standby
-    let lost = Measures {
+    let lost = EstimateStatus {
         initialised: false,
         converged: false,
         ..estimate(false)
@@ -180,7 +183,7 @@ fn detumble_and_stable_leave_for_check_when_the_estimate_is_lost_or_starts_over(
         s.update(&healthy(), &estimate(true));
     }
     assert_eq!(s.mode(), Mode::Stable);
-    let restarted = Measures {
+    let restarted = EstimateStatus {
         restarted: true,
         converged: false,
         ..estimate(false)
@@ -190,4 +193,48 @@ fn detumble_and_stable_leave_for_check_when_the_estimate_is_lost_or_starts_over(
         !s.faults().any(),
         "not a fault: the controller starts over in Check"
     );
+}
+
+/// Issue 19: a pre-check that says the tether cannot be held taut through the detumble
+/// sends Detumble to Taut; Taut asks for the pre-check again every `TAUT_RECHECK_S` and goes
+/// back to Detumble once the verdict no longer refuses; a lost estimate still means Check.
+#[test]
+fn a_refused_detumble_keeps_the_tether_taut_and_asks_the_pre_check_again() {
+    use tst_controller::supervisor::TAUT_RECHECK_S;
+    let p = Params::new(&Config::scenario_of_record()).unwrap();
+    let mut s = Supervisor::new(p.supervisor());
+    // swinging: Stable is not reached while the refusal is tested
+    let swinging = EstimateStatus {
+        omega_perp_rad_s: 0.2,
+        anchor_angle_rad: 1.0,
+        ..estimate(true)
+    };
+    assert_eq!(s.update(&healthy(), &estimate(false)), Mode::Check);
+    assert_eq!(s.update(&healthy(), &swinging), Mode::Detumble);
+    assert!(s.precheck_due());
+    s.set_tether_refused(true);
+    assert_eq!(s.update(&healthy(), &swinging), Mode::Taut);
+    let ticks = (TAUT_RECHECK_S / 0.1).round() as usize;
+    let mut asked = 0;
+    for _ in 0..(2 * ticks) {
+        assert_eq!(s.update(&healthy(), &swinging), Mode::Taut);
+        asked += usize::from(s.precheck_due());
+    }
+    assert_eq!(
+        asked, 2,
+        "the pre-check asked once every {TAUT_RECHECK_S} s"
+    );
+    s.set_tether_refused(false);
+    assert_eq!(s.update(&healthy(), &swinging), Mode::Detumble);
+    s.set_tether_refused(true);
+    assert_eq!(s.update(&healthy(), &swinging), Mode::Taut);
+    let lost = EstimateStatus {
+        initialised: false,
+        ..estimate(false)
+    };
+    assert_eq!(s.update(&healthy(), &lost), Mode::Check);
+    // Taut's laws: the offset re-centred, the reel's Check work
+    let (offset, reel) = tst_controller::law_modes(Mode::Taut, true);
+    assert_eq!(reel, Mode::Check);
+    assert_eq!(offset, tst_controller::OffsetLawMode::Recentre);
 }

@@ -1,5 +1,6 @@
-//! No function in `controller/src` is longer than 100 lines (issue 11: the tick as stages,
-//! not one long function). Counted from the `fn` line to its closing brace.
+//! No function in `controller/src` (its sub-folders included) is longer than 100 lines
+//! (issue 11: the tick as stages, not one long function). Counted from the `fn` line to
+//! its closing brace.
 
 use std::fs;
 use std::path::Path;
@@ -88,6 +89,21 @@ fn functions(src: &str) -> Vec<(String, usize, usize)> {
     found
 }
 
+/// Every `.rs` file under `dir`, its sub-folders (the stages, the pre-check) included.
+fn rust_files(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for entry in fs::read_dir(dir).expect("a source folder") {
+        let path = entry.expect("a directory entry").path();
+        if path.is_dir() {
+            out.extend(rust_files(&path));
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+    out.sort();
+    out
+}
+
 #[test]
 fn the_counter_measures_a_known_function() {
     let src = "fn a() {\n    let s = \"}\";\n    if x { '{' } else { '}' }\n}\nfn b();\n";
@@ -100,11 +116,7 @@ fn no_function_in_the_controller_is_longer_than_100_lines() {
     let mut longest = (0, String::new());
     let mut too_long = Vec::new();
     let mut files = 0;
-    for entry in fs::read_dir(&dir).expect("controller/src") {
-        let path = entry.expect("a directory entry").path();
-        if path.extension().is_none_or(|e| e != "rs") {
-            continue;
-        }
+    for path in rust_files(&dir) {
         files += 1;
         let src = fs::read_to_string(&path).expect("a source file");
         for (name, line, len) in functions(&src) {
@@ -117,7 +129,7 @@ fn no_function_in_the_controller_is_longer_than_100_lines() {
             }
         }
     }
-    assert!(files >= 10, "found only {files} source files in {dir:?}");
+    assert!(files >= 20, "found only {files} source files in {dir:?}");
     eprintln!("longest function: {} lines, {}", longest.0, longest.1);
     assert!(too_long.is_empty(), "{too_long:#?}");
 }

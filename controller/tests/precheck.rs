@@ -1,6 +1,6 @@
 //! Pre-check numbers against hand calculations (docs/precheck.md §4).
 use nalgebra::Vector3;
-use tst_controller::{precheck, Config, Params, PrecheckParams, ReelLaw, NEVER_S};
+use tst_controller::{precheck, Config, Params, PrecheckLimit, PrecheckParams, ReelLaw, NEVER_S};
 
 const D: f32 = core::f32::consts::PI / 180.0;
 
@@ -77,17 +77,28 @@ fn a_spin_far_beyond_the_well_is_not_capturable() {
         120.0,
     );
     assert!(r.computed && !r.capturable && !r.stabilizable_within_budget);
-    // Not capturable at once; spinning it down would need the reel to track the anchor
-    // within the stretch the mean tension leaves above the slack floor, and at 40 deg/s the
-    // reel's lag error (|a2| ω² τ_w² ≈ 23 mm) exceeds that margin ((13.3 − 2) N · 50 m /
-    // 5e4 N ≈ 11 mm): the tether would slacken every turn, so the verdict is "never".
-    assert!((r.tracking_error_m - 1.2 * (40.0 * D) * (40.0 * D) * 0.04).abs() < 1e-3);
-    assert!((r.stretch_margin_m - (13.333 - 2.0) * 50.0 / 5.0e4).abs() < 1e-4);
-    assert_eq!(r.time_to_stabilize_s, NEVER_S);
+    // Not capturable at once, and the winch cannot follow the anchor: over the first
+    // swing (planar, on the well k = T|a2|, from E0 = ½ J ω0²) the anchor moves along the
+    // tether at up to max_θ |a2| sin θ √(2(E0 − k(1 − cos θ))/J) — found here by brute
+    // force over θ, independently of the closed form in the pre-check — and the reel law
+    // adds k_P (T − T_min) = (8 / (5e4 / 50)) · (13.333 − 2) m/s to pull a sagging tension
+    // back: more than the winch's 0.5 m/s.
+    let (j, k, w0) = (1300.0_f64, 13.333_f64 * 1.2, 40.0_f64.to_radians());
+    let e0 = 0.5 * j * w0 * w0;
+    let speed = (0..=18_000)
+        .map(|i| f64::from(i) * std::f64::consts::PI / 18_000.0)
+        .map(|th| 1.2 * th.sin() * (2.0 * (e0 - k * (1.0 - th.cos())) / j).max(0.0).sqrt())
+        .fold(0.0, f64::max);
+    let correction = 8.0 / (5.0e4 / 50.0) * (13.333 - 2.0);
     assert!(
-        r.slack_per_turn_s > 0.0,
-        "the winch cannot follow a 40 deg/s anchor over the top"
+        (f64::from(r.anchor_speed_m_s) - speed).abs() < 1e-4,
+        "{r:?}"
     );
+    assert!((f64::from(r.tension_correction_m_s) - correction).abs() < 1e-4);
+    assert_eq!(r.limit, PrecheckLimit::WinchRate);
+    assert!((f64::from(r.limit_value_si) - (speed + correction)).abs() < 1e-4);
+    assert_eq!(r.limit_bound_si, 0.5);
+    assert_eq!(r.time_to_stabilize_s, NEVER_S);
 }
 
 #[test]
@@ -336,4 +347,31 @@ fn the_pre_check_takes_the_reel_floors_from_the_reel_law() {
         240.0,
     );
     assert!(r.computed && r.time_to_stabilize_s == NEVER_S);
+}
+
+/// The robust verdict's corner (`PrecheckParams::for_plant`): the belief flying its own
+/// plant is itself; flying a heavier debris on a weaker tow it predicts a slower detumble
+/// than the belief does, and not the one of a controller re-tuned for that plant.
+#[test]
+fn for_plant_keeps_the_beliefs_gains_and_takes_the_plant() {
+    let belief = Config::scenario_of_record();
+    let b = pre(&belief);
+    assert_eq!(b.for_plant(&b), b);
+    let mut heavy = belief;
+    for i in 0..3 {
+        heavy.debris_inertia_b2_kg_m2[i][i] *= 1.2;
+    }
+    heavy.thrust_n *= 0.9;
+    let h = pre(&heavy);
+    let flown = b.for_plant(&h);
+    assert_ne!(
+        flown, h,
+        "the gains are the belief's, not the re-tuned plant's"
+    );
+    let w = Vector3::new(0.3 * D, 12.0 * D, 0.0);
+    let t = |p: &PrecheckParams| {
+        precheck(p, w, Vector3::x(), p.sustained_tension_n(None), 240.0).time_to_stabilize_s
+    };
+    assert!(t(&flown) > t(&b), "{} vs {}", t(&flown), t(&b));
+    assert!((flown.sustained_tension_n(None) - 18.0 * 1200.0 / 1800.0).abs() < 1e-3);
 }

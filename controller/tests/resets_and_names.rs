@@ -1,6 +1,8 @@
 //! Resets return each part to its initial state; telemetry mode codes are distinct.
 use nalgebra::{UnitQuaternion, Vector3};
-use tst_controller::{Config, Estimator, Health, Measures, Mode, Params, Supervisor, TorqueModel};
+use tst_controller::{
+    Config, EstimateStatus, Estimator, Health, Mode, Params, Supervisor, TorqueModel,
+};
 
 #[test]
 fn estimator_reset_forgets_the_state_and_the_counters() {
@@ -39,7 +41,7 @@ fn supervisor_reset_returns_to_standby_with_no_fault() {
         clock_backwards: true,
         ..Health::default()
     };
-    assert_eq!(s.update(&h, &Measures::default()), Mode::Safe);
+    assert_eq!(s.update(&h, &EstimateStatus::default()), Mode::Safe);
     assert!(s.faults().clock_backwards);
     s.reset();
     assert_eq!(s.mode(), Mode::Standby);

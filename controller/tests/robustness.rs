@@ -199,5 +199,4 @@ fn step_is_deterministic_and_reset_restores_the_initial_behaviour() {
     a.reset();
     let rc: Vec<Outputs> = inputs.iter().map(|i| a.step(i)).collect();
     assert_eq!(ra, rc);
-    assert_eq!(a.config().tick_s, 0.1);
 }

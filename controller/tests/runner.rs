@@ -1,6 +1,6 @@
 //! Runner: reads every device, keeps the previous sample on a failed read, writes commands.
 use std::cell::RefCell;
-use tst_controller::{Config, Controller, Devices, Mode, Runner};
+use tst_controller::{Config, Controller, Mode, Runner, RunnerDevices};
 use tst_hal::*;
 
 #[derive(Default)]
@@ -100,7 +100,7 @@ fn dev<S: Copy>(sample: S) -> Dev<'static, S> {
 #[test]
 fn runner_reads_every_device_writes_both_commands_and_gives_the_parts_back() {
     let log = RefCell::new(Log::default());
-    let devices = Devices {
+    let devices = RunnerDevices {
         clock: dev(0u64),
         tug: dev(TugAttitudeSample {
             t_us: 7,
@@ -173,14 +173,13 @@ fn runner_reads_every_device_writes_both_commands_and_gives_the_parts_back() {
     assert_eq!(runner.write_error_count(), 2);
     assert_eq!(log.borrow().rates, vec![0.0, 0.0]);
     assert_eq!(log.borrow().positions.len(), 2);
-    let (devices, controller) = runner.destroy();
+    let (devices, _controller) = runner.destroy();
     assert_eq!(devices.clock.sample, 200_000);
-    assert_eq!(controller.config().tick_s, 0.1);
 }
 
 #[test]
 fn runner_flags_a_clock_read_error_and_keeps_the_previous_time() {
-    let devices = Devices {
+    let devices = RunnerDevices {
         clock: Dev {
             sample: 0u64,
             fail: false,

@@ -5,8 +5,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use tst_controller::gate::{OffsetState, Sensed, TugState, WinchState};
 use tst_controller::telemetry::{record, SupervisorReport, TickData};
 use tst_controller::{
-    Config, Estimate, Estimator, Health, Measured, Measures, Mode, OffsetCommand, OffsetLaw,
-    Params, Precheck, ReelCommand, ReelInputs, ReelLaw, Tick, TimeBase, Tracking,
+    Config, Estimate, EstimateStatus, EstimatedMeasures, Estimator, Health, Mode, OffsetCommand,
+    OffsetLaw, OffsetLawMode, Params, Precheck, ReelCommand, ReelInputs, ReelLaw, Tick, TimeBase,
+    Tracking,
 };
 use tst_hal::ErrorKind;
 
@@ -27,11 +28,11 @@ fn estimate(w: Vector3<f32>) -> Estimate {
     }
 }
 
-fn measured(w: Vector3<f32>, e: Option<Vector3<f32>>) -> Measured {
-    Measured {
+fn measured(w: Vector3<f32>, e: Option<Vector3<f32>>) -> EstimatedMeasures {
+    EstimatedMeasures {
         omega_rel_b2_rad_s: w,
         e_b2: e,
-        ..Measured::default()
+        ..EstimatedMeasures::default()
     }
 }
 
@@ -72,7 +73,7 @@ fn the_measures_split_the_relative_rate_along_and_across_the_tether() {
         ..Sensed::default()
     };
     let w = Vector3::new(0.3, 0.4, 0.0);
-    let m = Measured::of(&estimate(w), &sensed);
+    let m = EstimatedMeasures::of(&estimate(w), &sensed);
     assert_eq!(m.e_b2, Some(Vector3::x()));
     assert!((m.omega_par_rad_s - 0.3).abs() < 1e-7);
     assert!((m.omega_perp_rad_s - 0.4).abs() < 1e-7);
@@ -84,15 +85,15 @@ fn the_measures_split_the_relative_rate_along_and_across_the_tether() {
         omega_b1_rad_s: Vector3::zeros(),
         omega_on_n_rad_s: Vector3::new(0.0, 0.0, 0.001),
     });
-    let m = Measured::of(&estimate(w), &sensed);
+    let m = EstimatedMeasures::of(&estimate(w), &sensed);
     assert!((m.omega_rel_b2_rad_s - Vector3::new(0.3, 0.4, -0.001)).norm() < 1e-7);
     // no estimate yet: nothing to measure
     let none = Estimate {
         initialised: false,
         ..estimate(w)
     };
-    let m = Measured::of(&none, &sensed);
-    assert_eq!(m, Measured::default());
+    let m = EstimatedMeasures::of(&none, &sensed);
+    assert_eq!(m, EstimatedMeasures::default());
 }
 
 #[test]
@@ -111,7 +112,7 @@ fn the_supervisor_sees_a_device_fault_only_with_a_fresh_reading_and_needs_a_dire
     let h = Health::of(&Tick::default(), &sensed, &Tracking::default());
     assert!(h.winch_fault && !h.offset_fault);
     assert!(!Health::of(&Tick::default(), &Sensed::default(), &Tracking::default()).winch_fault);
-    let m = Measures::of(&estimate(Vector3::zeros()), &Measured::default());
+    let m = EstimateStatus::of(&estimate(Vector3::zeros()), &EstimatedMeasures::default());
     assert!(!m.initialised && !m.converged, "no tether direction");
 }
 
@@ -123,21 +124,21 @@ fn a_pre_check_due_on_a_pose_tick_runs_on_the_next_tick_with_the_same_verdict() 
     let w = Vector3::new(0.3 * D, 4.0 * D, -2.0 * D);
     let m = measured(w, Some(Vector3::x()));
     let mut now = Precheck::new(p.precheck());
-    let at_once = now.update(true, false, Mode::Detumble, &m, Some(13.3));
+    let at_once = now.update(true, false, Mode::Detumble, &m, Some(13.3), None);
     let mut later = Precheck::new(p.precheck());
     // due on a tick that had a pose update: no report yet
     assert!(
         !later
-            .update(true, true, Mode::Detumble, &m, Some(13.3))
+            .update(true, true, Mode::Detumble, &m, Some(13.3), None)
             .computed
     );
     // the next tick (a pose update again or not) runs it, on that tick's measures
-    let deferred = later.update(false, true, Mode::Detumble, &m, Some(13.3));
+    let deferred = later.update(false, true, Mode::Detumble, &m, Some(13.3), None);
     assert!(deferred.computed);
     assert_eq!(deferred.capturable, at_once.capturable);
     assert_eq!(deferred.time_to_stabilize_s, at_once.time_to_stabilize_s);
     // and only once
-    let next = later.update(false, false, Mode::Detumble, &m, Some(13.3));
+    let next = later.update(false, false, Mode::Detumble, &m, Some(13.3), None);
     assert_eq!(next.time_to_stabilize_s, deferred.time_to_stabilize_s);
 }
 
@@ -148,21 +149,65 @@ fn the_pre_check_stage_runs_when_due_and_then_refines_the_residual_spin() {
     let w = Vector3::new(0.3 * D, 4.0 * D, -2.0 * D);
     let m = measured(w, Some(Vector3::x()));
     assert!(
-        !pre.update(false, false, Mode::Check, &m, Some(13.3))
+        !pre.update(false, false, Mode::Check, &m, Some(13.3), None)
             .computed
     );
-    let r = pre.update(true, false, Mode::Detumble, &m, Some(13.3));
+    let r = pre.update(true, false, Mode::Detumble, &m, Some(13.3), None);
     assert!(r.computed && r.capturable);
     // the live estimate now says 1 deg/s about the tether: the report follows it slowly
     let live = measured(Vector3::new(1.0 * D, 0.0, 0.0), Some(Vector3::x()));
     let before = r.residual_axial_spin_rad_s;
-    let after = pre.update(false, false, Mode::Detumble, &live, Some(13.3));
+    let after = pre.update(false, false, Mode::Detumble, &live, Some(13.3), None);
     let target = 900.0 * 1.0 * D / 900.0; // J·ω along e over the end-state axial moment
     let expected = before + (target - before) * (0.1 / 20.0);
     assert!((after.residual_axial_spin_rad_s - expected).abs() < 1e-7);
     assert_eq!(after.time_to_stabilize_s, r.time_to_stabilize_s);
     pre.reset();
     assert!(!pre.report().computed);
+}
+
+#[test]
+fn the_pre_check_stage_tracks_the_bodies_approach_from_the_pose_sensor_and_charges_it() {
+    // pose samples at 5 Hz of a separation shrinking at 0.2 m/s, with ±5 cm of alternating
+    // error: the tracker's rate is what the due pre-check charges the winch with
+    let p = params();
+    let mut pre = Precheck::new(p.precheck());
+    let w = Vector3::new(0.3 * D, 16.0 * D, 0.0);
+    let m = measured(w, Some(Vector3::x()));
+    for k in 0..100_u64 {
+        let t_us = k * 200_000;
+        let noise = if k % 2 == 0 { 0.05 } else { -0.05 };
+        let s = 52.2 - 0.2 * k as f32 * 0.2 + noise;
+        pre.update(false, false, Mode::Check, &m, Some(13.3), Some((t_us, s)));
+    }
+    let r = pre.update(true, false, Mode::Detumble, &m, Some(13.3), None);
+    assert!((r.approach_m_s - 0.2).abs() < 0.02, "{}", r.approach_m_s);
+    // 16 deg/s alone is followed (anchor + correction < 0.5 m/s); with the approach it is not
+    let still =
+        Precheck::new(p.precheck()).update(true, false, Mode::Detumble, &m, Some(13.3), None);
+    assert!(still.anchor_speed_m_s + still.tension_correction_m_s < 0.5);
+    assert!(still.limit != tst_controller::PrecheckLimit::WinchRate);
+    if r.anchor_speed_m_s + r.approach_m_s + r.tension_correction_m_s > 0.5 {
+        assert_eq!(r.limit, tst_controller::PrecheckLimit::WinchRate);
+        assert!(pre.refuses_detumble());
+    }
+    // separating bodies are no approach; a gap in the samples starts the tracker over
+    let mut sep = Precheck::new(p.precheck());
+    for k in 0..20_u64 {
+        sep.update(
+            false,
+            false,
+            Mode::Check,
+            &m,
+            Some(13.3),
+            Some((k * 200_000, 50.0 + 0.04 * k as f32)),
+        );
+    }
+    assert_eq!(
+        sep.update(true, false, Mode::Detumble, &m, Some(13.3), None)
+            .approach_m_s,
+        0.0
+    );
 }
 
 // ---- offset law stage -------------------------------------------------------------------
@@ -185,7 +230,7 @@ fn the_offset_stage_damps_in_detumble_and_keeps_its_own_limiter_state() {
     let mut prev_step = 0.0f32;
     for _ in 0..50 {
         let c = law.update(
-            Mode::Detumble,
+            OffsetLawMode::Damp,
             false,
             &m,
             Some(13.3),
@@ -212,10 +257,22 @@ fn in_safe_the_offset_holds_and_a_stuck_axis_is_never_driven() {
     let mut law = OffsetLaw::new(p.offset());
     let m = measured(Vector3::new(0.0, 0.05, 0.02), Some(Vector3::x()));
     for _ in 0..30 {
-        law.update(Mode::Detumble, false, &m, Some(13.3), &stage_at(0.0, 0.0));
+        law.update(
+            OffsetLawMode::Damp,
+            false,
+            &m,
+            Some(13.3),
+            &stage_at(0.0, 0.0),
+        );
     }
     let held = law.command_m();
-    let c = law.update(Mode::Safe, false, &m, Some(13.3), &stage_at(held.0, held.1));
+    let c = law.update(
+        OffsetLawMode::Hold,
+        false,
+        &m,
+        Some(13.3),
+        &stage_at(held.0, held.1),
+    );
     assert_eq!((c.u_m, c.v_m), held);
     assert_eq!(c.torque_des_b2_n_m, Vector3::zeros());
     // u stuck at 0.3 m (fresh readback): its command goes to where it stands, v is free
@@ -224,7 +281,9 @@ fn in_safe_the_offset_holds_and_a_stuck_axis_is_never_driven() {
     let mut law = OffsetLaw::new(p.offset());
     let mut u = 0.0;
     for _ in 0..200 {
-        u = law.update(Mode::Standby, false, &m, Some(13.3), &stuck).u_m;
+        u = law
+            .update(OffsetLawMode::Recentre, false, &m, Some(13.3), &stuck)
+            .u_m;
     }
     assert!((u - 0.3).abs() < 1e-6, "{u}");
 }
@@ -247,7 +306,7 @@ fn the_offset_stage_reports_the_stage_velocity_the_reel_feeds_forward() {
 
 // ---- reel law stage ---------------------------------------------------------------------
 
-fn reel_inputs<'a>(mode: Mode, m: &'a Measured, tension: Option<f32>) -> ReelInputs<'a> {
+fn reel_inputs<'a>(mode: Mode, m: &'a EstimatedMeasures, tension: Option<f32>) -> ReelInputs<'a> {
     ReelInputs {
         mode,
         converged: true,
@@ -367,7 +426,7 @@ fn the_record_carries_the_stages_outputs_with_every_number_finite() {
     sensed.read_errors.winch = Some(ErrorKind::DeviceFault);
     sensed.direction_from_pose = true;
     let est = estimate(Vector3::new(f32::NAN, 0.1, 0.0));
-    let m = Measured {
+    let m = EstimatedMeasures {
         omega_perp_rad_s: f32::INFINITY,
         ..measured(Vector3::new(0.0, 0.1, 0.0), None)
     };

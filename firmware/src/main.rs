@@ -25,7 +25,9 @@ use core::mem::MaybeUninit;
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::{debug, hio};
 use panic_halt as _;
-use tst_controller::{Config, Controller, Inputs};
+use tst_controller::Controller;
+#[cfg(feature = "standalone")]
+use tst_controller::{Config, Inputs};
 
 use link::{Link, LinkError};
 use stack::Painted;
@@ -35,6 +37,7 @@ use tst_link::{CheckedReceiver, HostMsg, Ready, Report, TargetMsg, TickReply};
 /// [B] transmit buffer: the largest target frame is a `Tick` reply (258 B of payload).
 const TX_BYTES: usize = 512;
 /// [-] control ticks of the stand-alone scene (no host bridge).
+#[cfg(feature = "standalone")]
 const STANDALONE_TICKS: u32 = 100;
 
 /// Running per-tick measurements.
@@ -173,13 +176,24 @@ fn main() -> ! {
         cpacr,
     };
     let Some(mut link) = Link::open() else {
-        console(&[
-            Piece::Text("tst-firmware: no PIL link (tst_pil.in/out); stand-alone scene, "),
-            Piece::Num(STANDALONE_TICKS),
-            Piece::Text(" ticks\n"),
-        ]);
-        let ok = standalone(CONTROLLER, &mut timer, &painted, calib);
-        exit(ok)
+        #[cfg(feature = "standalone")]
+        {
+            console(&[
+                Piece::Text("tst-firmware: no PIL link (tst_pil.in/out); stand-alone scene, "),
+                Piece::Num(STANDALONE_TICKS),
+                Piece::Text(" ticks\n"),
+            ]);
+            let ok = standalone(CONTROLLER, &mut timer, &painted, calib);
+            exit(ok)
+        }
+        // the flight image has no bench scene: without a host there is nothing to fly
+        #[cfg(not(feature = "standalone"))]
+        {
+            console(&[Piece::Text(
+                "tst-firmware: no PIL link (tst_pil.in/out); the stand-alone scene is in the `standalone` build\n",
+            )]);
+            exit(false)
+        }
     };
 
     let config = match link.recv(RX) {
@@ -256,9 +270,10 @@ fn link_error(e: LinkError) -> &'static str {
     }
 }
 
-/// The fixed-rate loop without a host: the scenario-of-record configuration and a
-/// steady scene (debris hanging straight behind the tug at the nominal tension), so the
+/// The fixed-rate loop without a host (the bench build, feature `standalone`): the
+/// scenario-of-record configuration and a steady scene (debris hanging straight behind the tug at the nominal tension), so the
 /// firmware can be booted and measured on its own (`cargo run --release`).
+#[cfg(feature = "standalone")]
 fn standalone(
     slot: &'static mut MaybeUninit<Controller>,
     timer: &mut Timer,
@@ -296,6 +311,7 @@ fn standalone(
 
 /// Inputs of the stand-alone scene at `t_us`: every sensor fresh and valid, the debris
 /// 50 m behind the tug along `-x` with its anchor pointing at the tug.
+#[cfg(feature = "standalone")]
 fn scene(t_us: u64, tension_n: f32) -> Inputs {
     let mut i = Inputs {
         t_us,

@@ -1,6 +1,6 @@
 //! Monotonic clock.
 
-use crate::ErrorType;
+use crate::error::ErrorType;
 
 /// A monotonic time source with microsecond resolution.
 ///

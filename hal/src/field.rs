@@ -31,9 +31,9 @@ impl fmt::Display for FieldError {
 
 impl core::error::Error for FieldError {}
 
-impl crate::Error for FieldError {
-    fn kind(&self) -> crate::ErrorKind {
-        crate::ErrorKind::OutOfRange
+impl crate::error::Error for FieldError {
+    fn kind(&self) -> crate::error::ErrorKind {
+        crate::error::ErrorKind::OutOfRange
     }
 }
 

@@ -1,6 +1,7 @@
 //! Two-axis offset actuator that moves the tether anchor in the debris-side capture plane.
 
-use crate::{ErrorType, OffsetLimits, OffsetReading};
+use crate::error::ErrorType;
+use crate::types::{OffsetLimits, OffsetReading};
 
 /// The actuated tether anchor: a two-axis stage whose axes `u`, `v` are the columns of
 /// `M2` (debris `y`, `z` in the scenario of record).

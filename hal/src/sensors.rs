@@ -13,9 +13,8 @@
 //! Before the first sample a driver answers with an error of kind
 //! [`ErrorKind::NotReady`](crate::ErrorKind::NotReady).
 
-use crate::{
-    ErrorType, RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample,
-};
+use crate::error::ErrorType;
+use crate::types::{RelativePoseSample, TensionSample, TetherDirectionSample, TugAttitudeSample};
 
 /// Load cell on the tether at the tug exit.
 pub trait TensionSensor: ErrorType {

@@ -1,6 +1,7 @@
 //! Tether winch: reel-rate command, length and rate readback, fault status.
 
-use crate::{ErrorType, WinchLimits, WinchReading};
+use crate::error::ErrorType;
+use crate::types::{WinchLimits, WinchReading};
 
 /// A tether winch driven by a reel-rate command.
 ///

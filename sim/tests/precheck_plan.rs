@@ -12,7 +12,8 @@ use nalgebra::Vector3;
 use tst_controller::{precheck, Params, PrecheckReport, NEVER_S};
 use tst_sim::flight::{controller_config, Policy};
 use tst_sim::precheck_plan::{
-    parse_values, run_envelope, Envelope, Grid, Plane, DEFAULT_DIRECTIONS, DEFAULT_RATES, HOLD_S,
+    parse_values, robust_verdict, run_envelope, Corner, Envelope, Grid, Plane, Prediction,
+    DEFAULT_DIRECTIONS, DEFAULT_RATES, HOLD_S,
 };
 use tst_sim::scenario::Scenario;
 use tst_sim::sim::{RunOptions, Simulation};
@@ -200,9 +201,20 @@ fn envelope_writes_the_map_and_the_csv_and_each_cell_equals_a_single_run() {
             &what,
         );
         let pred_ok = rep.stabilizable_within_budget;
+        // the loop's "yes": within the budget and every constraint met
+        let s5 = &run.summary;
+        let met = s5.min_tension_after_10s_n >= 2.0
+            && s5.max_tension_after_10s_n <= 500.0
+            && s5.min_separation_m >= 10.0;
+        assert_eq!(
+            field(row, &header, "simulated_constraints_met"),
+            met.to_string(),
+            "{what}"
+        );
+        let loop_ok = sim_ok && met;
         assert_eq!(
             field(row, &header, "agree"),
-            (pred_ok == sim_ok).to_string(),
+            (pred_ok == loop_ok).to_string(),
             "{what}"
         );
         if sim_ok {
@@ -210,7 +222,7 @@ fn envelope_writes_the_map_and_the_csv_and_each_cell_equals_a_single_run() {
         } else {
             no += 1;
         }
-        if pred_ok == sim_ok {
+        if pred_ok == loop_ok {
             agree += 1;
         }
     }
@@ -429,6 +441,8 @@ fn envelope_without_simulation_predicts_every_cell_and_draws_the_map() {
         simulate: false,
         seed: 1,
         jobs: Some(1),
+        plants: None,
+        prediction: Prediction::Belief,
     };
     let r = run_envelope(&e, &()).unwrap();
     assert_eq!(r.meta.budget_s, 120.0, "the flight controller's budget");
@@ -461,6 +475,8 @@ fn the_envelope_does_not_depend_on_the_number_of_threads() {
         simulate: true,
         seed: 3,
         jobs: Some(jobs),
+        plants: None,
+        prediction: Prediction::Belief,
     };
     let one = run_envelope(&mk(1), &()).unwrap();
     let two = run_envelope(&mk(2), &()).unwrap();
@@ -469,4 +485,280 @@ fn the_envelope_does_not_depend_on_the_number_of_threads() {
         .cells
         .iter()
         .all(|c| c.simulated_within_budget.is_some()));
+}
+
+// ---- issue 19: dispersed plants and the robust verdict ----------------------------------
+
+fn plants_envelope(jobs: usize, plants: usize) -> Envelope {
+    Envelope {
+        scenario: load("detumble.toml"),
+        policy: Policy::OffsetReel,
+        grid: Grid::new(vec![6.0, 24.0], vec![0.0, 180.0]).unwrap(),
+        budget_s: None,
+        simulate: true,
+        seed: 7,
+        jobs: Some(jobs),
+        plants: Some(plants),
+        prediction: Prediction::Robust,
+    }
+}
+
+/// `--plants N`: one row per cell and plant, each plant drawn from `[dispersions]` with
+/// the cell's rate kept exactly, the cell predicted once (the robust verdict), and the
+/// result the same whatever the number of threads.
+#[test]
+fn dispersed_plants_give_cells_times_n_rows_independent_of_the_threads() {
+    let one = run_envelope(&plants_envelope(1, 3), &()).unwrap();
+    let two = run_envelope(&plants_envelope(2, 3), &()).unwrap();
+    assert_eq!(one, two, "the envelope depends on the number of threads");
+    assert_eq!(one.cells.len(), 4 * 3, "cells × plants rows");
+    let d = load("detumble.toml").file.dispersions.unwrap();
+    for (k, row) in one.cells.iter().enumerate() {
+        assert_eq!(row.plant, Some((k % 3) as u32 + 1));
+        let cell = &one.cells[k - k % 3];
+        assert_eq!(
+            (row.rate_deg_s, row.direction_deg),
+            (cell.rate_deg_s, cell.direction_deg)
+        );
+        // the cell's initial rate, not a dispersed one
+        let plane = one.meta.plane;
+        let w = plane.rate_b2_deg_s(row.rate_deg_s, row.direction_deg);
+        assert_eq!(
+            [
+                row.omega_b2_x_deg_s,
+                row.omega_b2_y_deg_s,
+                row.omega_b2_z_deg_s
+            ],
+            w
+        );
+        // one prediction per cell
+        assert_eq!(row.predicted_within_budget, cell.predicted_within_budget);
+        assert_eq!(row.predicted_time_s, cell.predicted_time_s);
+        assert!(row.predicted_worst_plant.is_some());
+        // the plant inside the declared box
+        let thrust = row.plant_thrust_n.unwrap();
+        assert!(
+            (thrust / 20.0 - 1.0).abs() <= d.thrust_fraction + 1e-12,
+            "{thrust}"
+        );
+        let travel = row.plant_offset_travel_m.unwrap();
+        assert!((travel / 0.5 - 1.0).abs() <= d.offset_travel_fraction + 1e-12);
+        let ea = row.plant_tether_ea_n.unwrap();
+        assert!((ea / 5.0e4 - 1.0).abs() <= d.tether_stiffness_fraction + 1e-12);
+        let agree = row.predicted_within_budget
+            == (row.simulated_within_budget.unwrap() && row.simulated_constraints_met.unwrap());
+        assert_eq!(row.agree, Some(agree));
+    }
+    // distinct draws for distinct plants
+    assert_ne!(one.cells[0].plant_thrust_n, one.cells[1].plant_thrust_n);
+    // the same cell and plant give the same plant whatever else the envelope holds
+    let more = run_envelope(&plants_envelope(2, 4), &()).unwrap();
+    assert_eq!(more.cells.len(), 16);
+    for k in 0..3 {
+        assert_eq!(
+            more.cells[k],
+            one.cells[k],
+            "plant {} of the first cell",
+            k + 1
+        );
+    }
+    // a cell's loop says yes only when every plant of it does
+    let c = one.confusion().unwrap();
+    assert_eq!(c.cells(), 4);
+    let rc = one.row_confusion().unwrap();
+    assert_eq!(rc.cells(), 12);
+    let all_yes = |k: usize| {
+        one.cells[3 * k..3 * k + 3]
+            .iter()
+            .all(|r| r.loop_yes() == Some(true))
+    };
+    assert_eq!(c.yes_yes + c.no_yes, (0..4).filter(|&k| all_yes(k)).count());
+}
+
+#[test]
+fn plants_without_dispersions_are_refused() {
+    let mut e = plants_envelope(1, 2);
+    e.scenario.file.dispersions = None;
+    let err = run_envelope(&e, &()).unwrap_err();
+    assert!(err.to_string().contains("[dispersions]"), "{err}");
+}
+
+/// The robust verdict: the belief and the 64 corners of the box, each the controller's own
+/// pre-check with the corner's plant; "yes" only when all say yes; the worst the slowest.
+#[test]
+fn the_robust_verdict_is_the_worst_of_the_belief_and_the_64_corners() {
+    let s = load("tumbling.toml");
+    let r = robust_verdict(&s, Policy::OffsetReel, None).unwrap();
+    assert!(r.dispersed);
+    assert_eq!(r.corners.len(), 65);
+    assert_eq!(r.corners[0].corner, Corner::BELIEF);
+    assert_eq!(
+        r.belief,
+        tst_sim::precheck_plan::verdict(&s, Policy::OffsetReel, None).unwrap()
+    );
+    let d = s.file.dispersions.clone().unwrap();
+    assert_eq!(
+        &r.corners[1..].iter().map(|c| c.corner).collect::<Vec<_>>(),
+        &Corner::corners(&d)
+    );
+    assert_eq!(
+        r.within_budget,
+        r.corners.iter().all(|c| c.verdict.within_budget())
+    );
+    let t = |k: usize| {
+        r.corners[k]
+            .verdict
+            .time_to_stabilize_s()
+            .unwrap_or(f64::INFINITY)
+    };
+    for k in 0..65 {
+        assert!(t(k) <= t(r.worst), "corner {k} slower than the worst");
+    }
+    // one corner, checked by hand: every moment +20 %, thrust −10 %, travel −10 %, EA +20 %,
+    // flown by the belief's controller
+    let corner = Corner {
+        inertia: [1.0 + d.inertia_fraction; 3],
+        thrust: 1.0 - d.thrust_fraction,
+        travel: 1.0 - d.offset_travel_fraction,
+        ea: 1.0 + d.tether_stiffness_fraction,
+    };
+    let k = r.corners.iter().position(|c| c.corner == corner).unwrap();
+    let mut cfg = controller_config(&s, true);
+    for i in 0..3 {
+        cfg.debris_inertia_b2_kg_m2[i][i] *= corner.inertia[i] as f32;
+    }
+    cfg.thrust_n *= corner.thrust as f32;
+    cfg.offset_travel_m *= corner.travel as f32;
+    cfg.tether_ea_n *= corner.ea as f32;
+    // the controller's gains stay the belief's; the plant is the corner's
+    let plant = Params::new(&cfg).unwrap();
+    let belief = Params::new(&controller_config(&s, true)).unwrap();
+    let p = belief.precheck().for_plant(plant.precheck());
+    let w = Vector3::from(s.file.debris.initial_rate_deg_s).map(|x| x.to_radians() as f32);
+    let tension = p.sustained_tension_n(Some(r.belief.tension_initial_n as f32));
+    let rep = precheck(&p, w, Vector3::x(), tension, 120.0);
+    let got = &r.corners[k].verdict.report;
+    assert_eq!(
+        got.stabilizable_within_budget,
+        rep.stabilizable_within_budget
+    );
+    assert_eq!(got.capturable, rep.capturable);
+    assert!(
+        (got.time_to_stabilize_s - rep.time_to_stabilize_s).abs()
+            <= 1e-3 * rep.time_to_stabilize_s.abs().max(1.0)
+    );
+    assert!(
+        (got.tension_used_n - 20.0 * 0.9 * 1200.0 / 1800.0).abs() < 1e-3,
+        "{}",
+        got.tension_used_n
+    );
+    // without [dispersions] the robust verdict is the belief's
+    let mut f = s.file.clone();
+    f.dispersions = None;
+    let plain = robust_verdict(&Scenario::from_file(f).unwrap(), Policy::OffsetReel, None).unwrap();
+    assert!(!plain.dispersed && plain.corners.len() == 1);
+    assert_eq!(plain.within_budget, plain.belief.within_budget());
+}
+
+/// `tst-sim precheck`: the robust verdict, the worst plant and the belief's verdict beside
+/// it (text and JSON); `--belief-only` the belief's alone, as before.
+#[test]
+fn precheck_prints_the_robust_verdict_and_the_worst_plant() {
+    let text = ok(&tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("tumbling.toml"))
+        .output()
+        .unwrap());
+    for needle in [
+        "ROBUST VERDICT",
+        "worst plant",
+        "inertia ×(",
+        "belief-only verdict",
+        "VERDICT",
+    ] {
+        assert!(text.contains(needle), "no '{needle}' in\n{text}");
+    }
+    let v: serde_json::Value = serde_json::from_str(&ok(&tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("tumbling.toml"))
+        .arg("--json")
+        .output()
+        .unwrap()))
+    .unwrap();
+    let r = &v["robust"];
+    assert_eq!(r["plants"], 65);
+    assert!(
+        r["within_budget"].is_boolean() && r["worst_plant"].is_string(),
+        "{r}"
+    );
+    assert_eq!(r["corners"].as_array().unwrap().len(), 65);
+    let b: serde_json::Value = serde_json::from_str(&ok(&tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("tumbling.toml"))
+        .args(["--json", "--belief-only"])
+        .output()
+        .unwrap()))
+    .unwrap();
+    assert!(b.get("robust").is_none());
+    assert_eq!(
+        b["report"], v["report"],
+        "the belief's report beside the robust verdict"
+    );
+    let text = ok(&tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("tumbling.toml"))
+        .arg("--belief-only")
+        .output()
+        .unwrap());
+    assert!(!text.contains("ROBUST"), "{text}");
+}
+
+/// `--plants 2` on the command line: the `plant` column, cells × 2 rows, a per-cell and a
+/// per-run agreement line.
+#[test]
+fn the_plants_option_writes_one_row_per_cell_and_plant() {
+    let dir = tmp_dir("plants");
+    let out = tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("detumble.toml"))
+        .args(["--envelope", "--simulate", "--quiet", "--plants", "2"])
+        .args(["--rates", "6,30", "--directions", "0,90", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = ok(&out);
+    assert!(stdout.contains("envelope of 4 cells"), "{stdout}");
+    assert!(stdout.contains("× 2 dispersed plants = 8 runs"), "{stdout}");
+    assert!(stdout.contains("robust pre-check"), "{stdout}");
+    assert!(stdout.contains("/4 cells"), "{stdout}");
+    assert!(stdout.contains("/8 runs"), "{stdout}");
+    let mut rd = csv::Reader::from_path(dir.join("envelope.csv")).unwrap();
+    let header = rd.headers().unwrap().clone();
+    assert_eq!(&header[0], "plant");
+    for col in [
+        "rate_deg_s",
+        "direction_deg",
+        "predicted_within_budget",
+        "simulated_within_budget",
+        "simulated_constraints_met",
+        "agree",
+    ] {
+        assert!(header.iter().any(|h| h == col), "no {col} in {header:?}");
+    }
+    let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 8);
+    let plants: Vec<&str> = rows.iter().map(|r| field(r, &header, "plant")).collect();
+    assert_eq!(plants, ["1", "2", "1", "2", "1", "2", "1", "2"]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("envelope.json")).unwrap()).unwrap();
+    assert_eq!(json["plants"], 2);
+    assert_eq!(json["prediction"], "robust");
+    // --plants needs --simulate
+    let out = tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("detumble.toml"))
+        .args(["--envelope", "--plants", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
 }

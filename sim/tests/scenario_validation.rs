@@ -276,3 +276,102 @@ fn the_inertia_check_is_on_the_principal_moments_not_the_diagonal() {
     assert_eq!(f, "tug.inertia_kg_m2");
     assert!(r.contains("triangle"), "{r}");
 }
+
+/// Every `[controller]` belief is checked as its truth counterpart is, and a refusal names
+/// the belief (`controller.debris_mass_kg`); a valid belief loads and configures the
+/// controller.
+#[test]
+fn each_controller_belief_is_checked_and_named() {
+    let with = |line: &str| format!("{}\n[controller]\n{line}\n", record());
+    for (line, field, reason) in [
+        (
+            "debris_mass_kg = 0.0",
+            "controller.debris_mass_kg",
+            "positive",
+        ),
+        (
+            "debris_mass_kg = -5.0",
+            "controller.debris_mass_kg",
+            "positive",
+        ),
+        ("tug_mass_kg = 0.0", "controller.tug_mass_kg", "positive"),
+        ("thrust_n = -1.0", "controller.thrust_n", "negative"),
+        ("thrust_n = nan", "controller.thrust_n", "finite"),
+        (
+            "debris_anchor_b2_m = [1.2, inf, 0.0]",
+            "controller.debris_anchor_b2_m[1]",
+            "finite",
+        ),
+        ("tether_ea_n = 0.0", "controller.tether_ea_n", "positive"),
+        (
+            "tether_length_m = -1.0",
+            "controller.tether_length_m",
+            "positive",
+        ),
+        (
+            "tether_length_m = 10.0",
+            "controller.tether_length_m",
+            "shorter than the winch minimum",
+        ),
+        (
+            "tether_length_m = 150.0",
+            "controller.tether_length_m",
+            "longer than the winch maximum",
+        ),
+        (
+            "offset_travel_m = -0.1",
+            "controller.offset_travel_m",
+            "negative",
+        ),
+        (
+            "pose_attitude_noise_deg = -1.0",
+            "controller.pose_attitude_noise_deg",
+            "negative",
+        ),
+        (
+            "pose_position_noise_m = -0.1",
+            "controller.pose_position_noise_m",
+            "negative",
+        ),
+        (
+            "tension_noise_n = -0.5",
+            "controller.tension_noise_n",
+            "negative",
+        ),
+        (
+            "direction_noise_deg = inf",
+            "controller.direction_noise_deg",
+            "finite",
+        ),
+        (
+            "tug_attitude_noise_deg = -0.01",
+            "controller.tug_attitude_noise_deg",
+            "negative",
+        ),
+        (
+            "debris_mass = 1200.0",
+            "controller.debris_mass",
+            "unknown field",
+        ),
+    ] {
+        let (f, r) = err_field(&with(line));
+        assert_eq!(f, field, "{line}: {r}");
+        assert!(r.contains(reason), "{line}: '{r}' does not say '{reason}'");
+    }
+    let s = Scenario::from_toml_str(&with(
+        "debris_mass_kg = 1500.0\nthrust_n = 18.0\ntether_length_m = 60.0\ntension_noise_n = 1.0",
+    ))
+    .unwrap();
+    let c = tst_sim::flight::controller_config(&s, true);
+    assert_eq!(
+        (
+            c.debris_mass_kg,
+            c.thrust_n,
+            c.tether_nominal_length_m,
+            c.tension_sigma_n
+        ),
+        (1500.0, 18.0, 60.0, 1.0)
+    );
+    // the truth is what the scenario says
+    assert_eq!(s.file.debris.mass_kg, 1200.0);
+}

@@ -53,7 +53,7 @@ pub fn check_tick(c: &Config, prev: &Outputs, out: &Outputs) -> Result<(), Strin
 
 /// Every floating-point number of the telemetry record, by name (a test below keeps the
 /// list complete against the record's `Serialize` output).
-pub fn telemetry_numbers(t: &Telemetry) -> [(&'static str, &[f32]); 39] {
+pub fn telemetry_numbers(t: &Telemetry) -> [(&'static str, &[f32]); 44] {
     use core::slice::from_ref as one;
     let p = &t.precheck;
     [
@@ -111,6 +111,14 @@ pub fn telemetry_numbers(t: &Telemetry) -> [(&'static str, &[f32]); 39] {
         ("precheck.stretch_margin_m", one(&p.stretch_margin_m)),
         ("precheck.reel_tracking", one(&p.reel_tracking)),
         ("precheck.saturated_s", one(&p.saturated_s)),
+        ("precheck.anchor_speed_m_s", one(&p.anchor_speed_m_s)),
+        ("precheck.approach_m_s", one(&p.approach_m_s)),
+        (
+            "precheck.tension_correction_m_s",
+            one(&p.tension_correction_m_s),
+        ),
+        ("precheck.limit_value_si", one(&p.limit_value_si)),
+        ("precheck.limit_bound_si", one(&p.limit_bound_si)),
     ]
 }
 

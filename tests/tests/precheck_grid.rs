@@ -1,7 +1,13 @@
 //! The capability pre-check against simulated outcomes on a grid of cases: initial rate
 //! magnitude and direction, thrust (hence tension), offset travel and debris inertia.
 //! The verdict "stabilizable within the budget" must agree with the closed-loop outcome in
-//! at least 90% of the cases (issue: capability pre-check validated).
+//! at least 90% of the cases (issue: capability pre-check validated), and never promise what
+//! the loop does not deliver (issue 19). The controller believes the nominal debris
+//! (`[controller] nominal_debris_inertia_kg_m2` = the scenario of record's inertia) whatever
+//! the case's inertia; thrust and offset travel are the tug's and the stage's own hardware,
+//! known to it. The closed loop counts as a "yes" when it stabilizes within the budget
+//! *and* keeps the SPEC §5 constraints (tension in [2, 500] N after 10 s, separation
+//! ≥ 10 m): a detumble that goes through slack and snatch loads is not one to promise.
 
 use std::sync::OnceLock;
 
@@ -74,7 +80,16 @@ fn grid() -> Vec<Case> {
     v
 }
 
-fn scenario_for(base: &Scenario, c: &Case) -> Scenario {
+/// What the controller is told about the debris in a grid run.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Belief {
+    /// the case's own inertia (the plant known)
+    Known,
+    /// the scenario of record's inertia, whatever the case's (the plant unknown)
+    Nominal,
+}
+
+fn scenario_for(base: &Scenario, c: &Case, belief: Belief) -> Scenario {
     let mut f = base.file.clone();
     f.duration_s = BUDGET_S + 60.0;
     // the rate lies perpendicular to the tether (debris x) at angle `dir` in the y–z plane,
@@ -83,6 +98,13 @@ fn scenario_for(base: &Scenario, c: &Case) -> Scenario {
     f.debris.initial_rate_deg_s = [0.3, c.rate_deg_s * d.cos(), c.rate_deg_s * d.sin()];
     f.tug.thrust.thrust_n = c.thrust_n;
     f.offset.travel_m = c.travel_m;
+    if belief == Belief::Nominal {
+        // what the controller believes: the nominal debris, not this one
+        let nominal = f.debris.inertia_kg_m2;
+        let mut section = f.controller.take().unwrap_or_default();
+        section.nominal_debris_inertia_kg_m2 = Some(nominal);
+        f.controller = Some(section);
+    }
     for row in f.debris.inertia_kg_m2.iter_mut() {
         for x in row.iter_mut() {
             *x *= c.inertia_scale;
@@ -91,21 +113,33 @@ fn scenario_for(base: &Scenario, c: &Case) -> Scenario {
     Scenario::from_file(f).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The confusion counts of the grid: (true yes, true no, false yes, false no), simulated
-/// once and shared by the tests below.
+/// The confusion counts of the grid with the plant known: (true yes, true no, false yes,
+/// false no), simulated once and shared by the tests below.
 fn confusion() -> (usize, usize, usize, usize) {
     static COUNTS: OnceLock<(usize, usize, usize, usize)> = OnceLock::new();
-    *COUNTS.get_or_init(simulate_grid)
+    *COUNTS.get_or_init(|| simulate_grid(Belief::Known, |_| true))
 }
 
-fn simulate_grid() -> (usize, usize, usize, usize) {
+/// The same with the controller believing the nominal debris, counting only the cases whose
+/// inertia lies inside the scenario of record's declared dispersion (each moment ±20 %:
+/// the grid's ×0.8–1.3 cases); the others are printed, not counted (docs/precheck.md §6).
+fn confusion_unknown_within_declared() -> (usize, usize, usize, usize) {
+    static COUNTS: OnceLock<(usize, usize, usize, usize)> = OnceLock::new();
+    *COUNTS.get_or_init(|| {
+        simulate_grid(Belief::Nominal, |c| {
+            (c.inertia_scale - 1.0).abs() <= 0.2 + 1e-9
+        })
+    })
+}
+
+fn simulate_grid(belief: Belief, counted: fn(&Case) -> bool) -> (usize, usize, usize, usize) {
     let base = load("detumble.toml");
     let cases = grid();
     assert!(cases.len() >= 50, "{} cases", cases.len());
     let (mut tp, mut tn, mut fp, mut fn_) = (0, 0, 0, 0);
     let mut lines = Vec::new();
     for c in &cases {
-        let s = scenario_for(&base, c);
+        let s = scenario_for(&base, c, belief);
         let cfg = tst_sim::flight::controller_config(&s, true);
         let w = Vector3::from(s.file.debris.initial_rate_deg_s).map(|x| x.to_radians() as f32);
         // the towing equilibrium direction: the tether along the anchor
@@ -119,34 +153,57 @@ fn simulate_grid() -> (usize, usize, usize, usize) {
             BUDGET_S as f32,
         );
         let out = run(&s, Policy::OffsetReel, 1);
-        let sim_ok = out
-            .summary
-            .stabilization_time_s
-            .is_some_and(|t| t <= BUDGET_S);
+        let sm = &out.summary;
+        let constraints_met = sm.min_tension_after_10s_n >= 2.0
+            && sm.max_tension_after_10s_n <= 500.0
+            && sm.min_separation_m >= 10.0;
+        let sim_ok = sm.stabilization_time_s.is_some_and(|t| t <= BUDGET_S) && constraints_met;
         let pred_ok = report.stabilizable_within_budget;
+        let count = counted(c);
         match (pred_ok, sim_ok) {
+            _ if !count => {}
             (true, true) => tp += 1,
             (false, false) => tn += 1,
             (true, false) => fp += 1,
             (false, true) => fn_ += 1,
         }
         lines.push(format!(
-            "| {:.0} | {:.0} | {:.0} | {:.2} | {:.1} | {} ({:.0} s) | {} ({}) |",
+            "| {:.0} | {:.0} | {:.0} | {:.2} | {:.1}{} | {} ({:.0} s{}) | {} ({}{}) |",
             c.rate_deg_s,
             c.dir_deg,
             c.thrust_n,
             c.travel_m,
             c.inertia_scale,
+            if count { "" } else { " (not counted)" },
             if pred_ok { "yes" } else { "no" },
             report.time_to_stabilize_s.min(99999.0),
+            if pred_ok {
+                String::new()
+            } else {
+                format!("; {:?}", report.limit)
+            },
             if sim_ok { "yes" } else { "no" },
-            out.summary
-                .stabilization_time_s
+            sm.stabilization_time_s
                 .map_or("never".to_string(), |t| format!("{t:.0} s")),
+            if constraints_met {
+                String::new()
+            } else {
+                format!(
+                    "; tension {:.1}–{:.0} N after 10 s",
+                    sm.min_tension_after_10s_n, sm.max_tension_after_10s_n
+                )
+            },
         ));
     }
-    let n = cases.len();
+    let n = tp + tn + fp + fn_;
     let agree = (tp + tn) as f64 / n as f64;
+    println!(
+        "\nthe controller believes {}",
+        match belief {
+            Belief::Known => "each case's inertia (plant known)",
+            Belief::Nominal => "the nominal inertia (plant unknown)",
+        }
+    );
     println!("| ω⊥0 [deg/s] | direction [deg] | thrust [N] | travel [m] | inertia × | pre-check: within {BUDGET_S} s | simulated |");
     println!("|---|---|---|---|---|---|---|");
     for l in &lines {
@@ -183,4 +240,13 @@ fn precheck_never_promises_a_stabilization_the_closed_loop_does_not_deliver() {
         fp, 0,
         "the pre-check promised {fp} stabilizations the simulation did not deliver"
     );
+}
+
+/// Issue 19: the controller told the nominal debris, the truth another one inside the
+/// declared ±20 % — still no promise the loop does not keep.
+#[test]
+fn with_the_plant_unknown_within_its_declared_dispersion_the_precheck_promises_nothing_false() {
+    let (tp, tn, fp, fn_) = confusion_unknown_within_declared();
+    println!("unknown plant: yes/yes {tp}, no/no {tn}, yes/no {fp}, no/yes {fn_}");
+    assert_eq!(fp, 0, "{fp} false promises with the plant unknown");
 }

@@ -610,7 +610,7 @@ fn debris_inertia_30_percent_off_the_nominal_still_stabilizes_within_120_s() {
     let j = s.file.debris.inertia_kg_m2.map(|r| r.map(|x| x * 1.3));
     s.file.controller = Some(tst_sim::scenario::ControllerSection {
         nominal_debris_inertia_kg_m2: Some(j),
-        safe_take_up_slack: false,
+        ..Default::default()
     });
     let r = run_fault(&s, 0.0);
     common("inertia +30%", &r);
@@ -620,7 +620,7 @@ fn debris_inertia_30_percent_off_the_nominal_still_stabilizes_within_120_s() {
     let j = s.file.debris.inertia_kg_m2.map(|r| r.map(|x| x * 0.7));
     s.file.controller = Some(tst_sim::scenario::ControllerSection {
         nominal_debris_inertia_kg_m2: Some(j),
-        safe_take_up_slack: false,
+        ..Default::default()
     });
     let r = run_fault(&s, 0.0);
     common("inertia -30%", &r);
@@ -895,7 +895,7 @@ fn an_offset_stage_that_ignores_its_commands_is_offset_tracking_and_the_loop_rec
                 from_us: (start_s * 1e6) as u64,
                 to_us: ((start_s + duration_s) * 1e6) as u64,
             };
-            let devices = tst_controller::Devices {
+            let devices = tst_controller::RunnerDevices {
                 clock: d.clock,
                 tug: d.tug,
                 pose: d.pose,

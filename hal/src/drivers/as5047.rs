@@ -32,8 +32,9 @@ use embedded_hal::{
 };
 
 use super::Rejected;
+use crate::error::ErrorKind;
 use crate::field::require;
-use crate::{ErrorKind, FieldError};
+use crate::field::FieldError;
 
 /// [-] register NOP (reads 0x0000).
 pub const REG_NOP: u16 = 0x0000;
@@ -164,7 +165,7 @@ impl<SpiE: fmt::Debug> fmt::Display for Error<SpiE> {
 
 impl<SpiE: fmt::Debug> core::error::Error for Error<SpiE> {}
 
-impl<SpiE: fmt::Debug> crate::Error for Error<SpiE> {
+impl<SpiE: fmt::Debug> crate::error::Error for Error<SpiE> {
     fn kind(&self) -> ErrorKind {
         match self {
             Error::Spi(_) | Error::BusStuck { .. } => ErrorKind::Comm,

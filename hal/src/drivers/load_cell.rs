@@ -37,8 +37,11 @@ use embedded_hal::{
 };
 
 use super::{InterruptFree, Rejected};
+use crate::clock::Clock;
+use crate::error::ErrorKind;
 use crate::field::require;
-use crate::{Clock, ErrorKind, FieldError, TensionSample};
+use crate::field::FieldError;
+use crate::types::TensionSample;
 
 /// [counts] positive clipping code.
 pub const CODE_POSITIVE_FULL_SCALE: i32 = 0x7F_FFFF;
@@ -164,11 +167,11 @@ where
 {
 }
 
-impl<DoutE, SckE, ClockE> crate::Error for Error<DoutE, SckE, ClockE>
+impl<DoutE, SckE, ClockE> crate::error::Error for Error<DoutE, SckE, ClockE>
 where
     DoutE: fmt::Debug,
     SckE: fmt::Debug,
-    ClockE: crate::Error,
+    ClockE: crate::error::Error,
 {
     fn kind(&self) -> ErrorKind {
         match self {
@@ -378,7 +381,7 @@ pub struct LoadCell<DOUT, SCK, D, C, M> {
 pub type CellError<DOUT, SCK, C> = Error<
     <DOUT as embedded_hal::digital::ErrorType>::Error,
     <SCK as embedded_hal::digital::ErrorType>::Error,
-    <C as crate::ErrorType>::Error,
+    <C as crate::error::ErrorType>::Error,
 >;
 
 /// The peripherals of a load cell: `(dout, sck, delay, clock, mask)`.
@@ -685,7 +688,7 @@ impl Averager {
     }
 }
 
-impl<DOUT, SCK, D, C, M> crate::ErrorType for LoadCell<DOUT, SCK, D, C, M>
+impl<DOUT, SCK, D, C, M> crate::error::ErrorType for LoadCell<DOUT, SCK, D, C, M>
 where
     DOUT: InputPin,
     SCK: OutputPin,
@@ -696,7 +699,7 @@ where
     type Error = CellError<DOUT, SCK, C>;
 }
 
-impl<DOUT, SCK, D, C, M> crate::TensionSensor for LoadCell<DOUT, SCK, D, C, M>
+impl<DOUT, SCK, D, C, M> crate::sensors::TensionSensor for LoadCell<DOUT, SCK, D, C, M>
 where
     DOUT: InputPin,
     SCK: OutputPin,

@@ -27,7 +27,7 @@ pub mod offset_stage;
 pub mod stepper;
 pub mod winch;
 
-use crate::FieldError;
+use crate::field::FieldError;
 
 /// Construction was refused: why, and the peripherals handed back untouched (or, when a pin
 /// failed while being put in its safe state, as far as they got).

@@ -38,8 +38,10 @@ use embedded_hal::{
 
 use super::stepper::{Ramp, StepScheduler, StepTiming};
 use super::{set_level, Rejected};
+use crate::error::ErrorKind;
+use crate::field::FieldError;
 use crate::field::{finite, positive, require};
-use crate::{ErrorKind, FieldError, OffsetFaults, OffsetLimits, OffsetReading};
+use crate::types::{OffsetFaults, OffsetLimits, OffsetReading};
 
 /// Typestate: the stage has not been homed; it is de-energised and positions are unknown.
 #[derive(Debug)]
@@ -110,7 +112,7 @@ impl<OutE: fmt::Debug, InE: fmt::Debug> fmt::Display for Error<OutE, InE> {
 
 impl<OutE: fmt::Debug, InE: fmt::Debug> core::error::Error for Error<OutE, InE> {}
 
-impl<OutE: fmt::Debug, InE: fmt::Debug> crate::Error for Error<OutE, InE> {
+impl<OutE: fmt::Debug, InE: fmt::Debug> crate::error::Error for Error<OutE, InE> {
     fn kind(&self) -> ErrorKind {
         match self {
             Error::Output(_) | Error::Input(_) => ErrorKind::Comm,
@@ -895,7 +897,7 @@ where
     }
 }
 
-impl<O, I, D, S> crate::ErrorType for OffsetStage<O, I, D, S>
+impl<O, I, D, S> crate::error::ErrorType for OffsetStage<O, I, D, S>
 where
     O: OutputPin,
     I: InputPin,
@@ -904,7 +906,7 @@ where
     type Error = StageError<O, I>;
 }
 
-impl<O, I, D> crate::OffsetActuator for OffsetStage<O, I, D, Homed>
+impl<O, I, D> crate::offset::OffsetActuator for OffsetStage<O, I, D, Homed>
 where
     O: OutputPin,
     I: InputPin,
@@ -936,7 +938,7 @@ where
 /// `not_homed` instead of a missing device; they refuse every command.
 macro_rules! not_homed_actuator {
     ($state:ty) => {
-        impl<O, I, D> crate::OffsetActuator for OffsetStage<O, I, D, $state>
+        impl<O, I, D> crate::offset::OffsetActuator for OffsetStage<O, I, D, $state>
         where
             O: OutputPin,
             I: InputPin,

@@ -20,7 +20,7 @@
 //! bound hold for the steps as issued.
 
 use crate::field::require;
-use crate::FieldError;
+use crate::field::FieldError;
 
 /// [ns] longest step pulse or direction set-up accepted: bounds the only blocking wait (the
 /// STEP high phase) and keeps the non-blocking waits short.

@@ -20,8 +20,10 @@ use embedded_hal::{delay::DelayNs, digital::OutputPin, pwm::SetDutyCycle, spi::S
 
 use super::as5047::{self, As5047, COUNTS_PER_TURN};
 use super::{set_level, Rejected};
+use crate::error::ErrorKind;
+use crate::field::FieldError;
 use crate::field::{finite, non_negative, positive, require};
-use crate::{ErrorKind, FieldError, WinchFaults, WinchLimits, WinchReading};
+use crate::types::{WinchFaults, WinchLimits, WinchReading};
 
 const HALF_TURN_COUNTS: i32 = COUNTS_PER_TURN / 2;
 /// [-] accepted update periods, as a fraction of the configured one; outside, the loop's
@@ -55,7 +57,7 @@ impl<PwmE: fmt::Debug, PinE: fmt::Debug> fmt::Display for MotorError<PwmE, PinE>
 
 impl<PwmE: fmt::Debug, PinE: fmt::Debug> core::error::Error for MotorError<PwmE, PinE> {}
 
-impl<PwmE: fmt::Debug, PinE: fmt::Debug> crate::Error for MotorError<PwmE, PinE> {
+impl<PwmE: fmt::Debug, PinE: fmt::Debug> crate::error::Error for MotorError<PwmE, PinE> {
     fn kind(&self) -> ErrorKind {
         match self {
             MotorError::Pwm(_) | MotorError::Pin(_) => ErrorKind::Comm,
@@ -393,7 +395,7 @@ where
 {
 }
 
-impl<SpiE, PwmE, PinE> crate::Error for Error<SpiE, PwmE, PinE>
+impl<SpiE, PwmE, PinE> crate::error::Error for Error<SpiE, PwmE, PinE>
 where
     SpiE: fmt::Debug,
     PwmE: fmt::Debug,
@@ -401,8 +403,8 @@ where
 {
     fn kind(&self) -> ErrorKind {
         match self {
-            Error::Encoder(e) => crate::Error::kind(e),
-            Error::Motor(e) => crate::Error::kind(e),
+            Error::Encoder(e) => crate::error::Error::kind(e),
+            Error::Motor(e) => crate::error::Error::kind(e),
             Error::CutFailed { .. } => ErrorKind::Comm,
             Error::TurnsLost => ErrorKind::InvalidData,
             Error::OutOfRange | Error::UpdatePeriod => ErrorKind::OutOfRange,
@@ -687,7 +689,7 @@ where
             Ok(sample) => sample,
             Err(e) => {
                 self.faults.driver_fault = true;
-                let reason = CutReason::Encoder(crate::Error::kind(&e));
+                let reason = CutReason::Encoder(crate::error::Error::kind(&e));
                 return Err(self.cut(reason, Error::Encoder(e)));
             }
         };
@@ -852,7 +854,7 @@ where
     }
 }
 
-impl<PWM, DIR, SPI, D> crate::ErrorType for WinchDrive<PWM, DIR, SPI, D>
+impl<PWM, DIR, SPI, D> crate::error::ErrorType for WinchDrive<PWM, DIR, SPI, D>
 where
     PWM: SetDutyCycle,
     DIR: OutputPin,
@@ -862,7 +864,7 @@ where
     type Error = DriveError<PWM, DIR, SPI>;
 }
 
-impl<PWM, DIR, SPI, D> crate::Winch for WinchDrive<PWM, DIR, SPI, D>
+impl<PWM, DIR, SPI, D> crate::winch::Winch for WinchDrive<PWM, DIR, SPI, D>
 where
     PWM: SetDutyCycle,
     DIR: OutputPin,

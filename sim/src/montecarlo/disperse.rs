@@ -11,11 +11,11 @@ use crate::scenario::schema::{Dispersions, ScenarioFile};
 use super::seeds::DISPERSION_STREAM;
 
 /// The dispersed scenario file of one run, and the applied values that are not in it.
-pub(super) struct Applied {
-    pub(super) file: ScenarioFile,
-    pub(super) inertia_scale: f64,
-    pub(super) rate_direction_offset_deg: f64,
-    pub(super) sensor_noise_scale: f64,
+pub(crate) struct Applied {
+    pub(crate) file: ScenarioFile,
+    pub(crate) inertia_scale: f64,
+    pub(crate) rate_direction_offset_deg: f64,
+    pub(crate) sensor_noise_scale: f64,
 }
 
 fn uniform(rng: &mut ChaCha8Rng) -> f64 {
@@ -30,7 +30,7 @@ fn gauss3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
 
 /// Draw one run's parameters. The draws come in a fixed order from the run's own stream,
 /// so a run is the same whatever else is drawn or dispersed elsewhere.
-pub(super) fn disperse(nominal: &ScenarioFile, d: &Dispersions, seed: u64) -> Applied {
+pub(crate) fn disperse(nominal: &ScenarioFile, d: &Dispersions, seed: u64) -> Applied {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(DISPERSION_STREAM);
     let mut f = nominal.clone();

@@ -75,6 +75,7 @@ mod shard;
 mod stats;
 
 pub use campaign::{merge, replay_run, run_campaign, Campaign, Progress};
+pub(crate) use disperse::disperse;
 pub use error::CampaignError;
 pub use files::write_runs_csv;
 pub use records::{CampaignMeta, RunRecord};

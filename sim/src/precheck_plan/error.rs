@@ -15,6 +15,12 @@ pub enum PlanError {
     /// The scenario gives the controller an invalid configuration.
     #[error("controller configuration field `{}`: {}", .0.field, .0.reason)]
     ControllerConfig(tst_controller::ConfigError),
+    /// Dispersed plants were asked of a scenario that declares no `[dispersions]`.
+    #[error("--plants draws the plants from the scenario's [dispersions], and it declares none")]
+    NoDispersions,
+    /// Zero dispersed plants per cell were asked for.
+    #[error("--plants must be at least 1")]
+    Plants,
     /// The time budget is not a positive, finite number of seconds.
     #[error("the time budget must be a positive, finite number of seconds, got {0}")]
     Budget(f64),

@@ -16,10 +16,15 @@ struct Summary<'a> {
     meta: &'a EnvelopeMeta,
     /// [-] cells
     cells: usize,
-    /// agreement counts over the simulated cells (none when not simulated)
+    /// agreement counts over the simulated cells (none when not simulated): a false yes
+    /// is a pre-check yes where the loop misses the budget or violates a constraint; with
+    /// dispersed plants a cell's loop says yes only when every plant does
     confusion: Option<Confusion>,
     /// [-] share of the simulated cells where the verdicts agree
     agreement: Option<f64>,
+    /// with dispersed plants: the agreement counts per row (cell × plant)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    row_confusion: Option<Confusion>,
 }
 
 /// Write `envelope.csv`, `envelope.json` and `envelope.png` of `r` into `dir` (created
@@ -49,6 +54,7 @@ pub fn write_envelope(dir: &Path, r: &EnvelopeResult) -> Result<Vec<PathBuf>, Pl
         cells: r.cells.len(),
         confusion,
         agreement: confusion.map(|c| c.agreement()),
+        row_confusion: r.meta.plants.and(r.row_confusion()),
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|source| PlanError::Json {
         path: json_path.clone(),
@@ -68,19 +74,26 @@ pub fn write_envelope(dir: &Path, r: &EnvelopeResult) -> Result<Vec<PathBuf>, Pl
 pub fn cells_table(r: &EnvelopeResult, all: bool) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
+    let plants = r.meta.plants.is_some();
     let _ = writeln!(
         s,
-        "| ω⊥0 [deg/s] | direction [deg] | pre-check: within {:.0} s | closed loop | slack [s] | Safe [s] | peak tension [N] | constraints |",
+        "| {}ω⊥0 [deg/s] | direction [deg] | pre-check: within {:.0} s | closed loop | slack [s] | Safe [s] | peak tension [N] | constraints |",
+        if plants { "plant | " } else { "" },
         r.meta.budget_s
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|{}---|---|---|---|---|---|---|---|",
+        if plants { "---|" } else { "" }
+    );
     let yes = |b: bool| if b { "yes" } else { "no" };
     let time = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.0} s"));
     let opt = |x: Option<f64>, p: usize| x.map_or("–".to_string(), |x| format!("{x:.p$}"));
     for c in r.cells.iter().filter(|c| all || c.agree == Some(false)) {
         let _ = writeln!(
             s,
-            "| {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
+            "| {}{} | {} | {} ({}) | {} | {} | {} | {} | {} |",
+            c.plant.map_or(String::new(), |p| format!("{p} | ")),
             c.rate_deg_s,
             c.direction_deg,
             yes(c.predicted_within_budget),

@@ -3,7 +3,10 @@
 //! the verdict over a grid of initial rates perpendicular to the tether (magnitude ×
 //! direction), set beside the closed loop's outcome on the same cells.
 //!
-//! - `verdict`: [`verdict`] (and [`verdict_text`]), the pre-check of one initial state;
+//! - `verdict`: [`verdict`] (and [`verdict_text`]), the pre-check of one initial state for
+//!   the belief; [`robust_verdict`] (and [`robust_text`]), the worst case over the corners
+//!   of the declared `[dispersions]` ([`Corner`]); [`Planner`], both made once for a
+//!   scenario and its cells;
 //! - `grid`: [`Grid`] and the lists it is written as ([`parse_values`]);
 //! - `envelope`: [`run_envelope`], in parallel, with a [`Progress`] hook;
 //! - `files`: `envelope.csv`, `envelope.json` and `envelope.png` ([`write_envelope`]);
@@ -21,9 +24,13 @@ mod map;
 mod verdict;
 
 pub use envelope::{
-    run_envelope, Cell, Confusion, Envelope, EnvelopeMeta, EnvelopeResult, Plane, Progress, HOLD_S,
+    run_envelope, Cell, Confusion, Envelope, EnvelopeMeta, EnvelopeResult, Plane, Prediction,
+    Progress, HOLD_S,
 };
 pub use error::PlanError;
 pub use files::{cells_table, write_envelope};
 pub use grid::{parse_values, Grid, DEFAULT_DIRECTIONS, DEFAULT_RATES, MAX_VALUES};
-pub use verdict::{budget_of, verdict, verdict_text, Verdict};
+pub use verdict::{
+    budget_of, limit_text, plant_line, robust_text, robust_verdict, verdict, verdict_text, Corner,
+    CornerVerdict, Planner, RobustVerdict, Verdict,
+};

@@ -49,13 +49,57 @@ pub struct ScenarioFile {
     pub dispersions: Option<Dispersions>,
 }
 
-/// `[controller]`: what the flight controller believes, where it differs from the truth.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `[controller]`: what the flight controller believes about the plant, where it differs
+/// from the truth. Every belief field is optional; an absent one is the scenario's own
+/// (true, as written) value, and a scenario without any is a run whose controller knows
+/// its plant ("plant known" in `summary.json`). The tug's own hardware limits (winch rate,
+/// acceleration and stops, offset rate and time constant, the tether's working limit) and
+/// the geometry of its offset axes and tether exit are not beliefs: the controller is
+/// configured with the scenario's values of those.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSection {
-    /// [kg·m²] the controller's nominal debris inertia (default: the true one)
+    /// [kg·m²] the controller's nominal debris inertia in `B2` (default: `debris.inertia_kg_m2`)
     #[serde(default)]
     pub nominal_debris_inertia_kg_m2: Option<[[f64; 3]; 3]>,
+    /// [kg] believed debris mass (default: `debris.mass_kg`)
+    #[serde(default)]
+    pub debris_mass_kg: Option<f64>,
+    /// [kg] believed tug mass (default: `tug.mass_kg`)
+    #[serde(default)]
+    pub tug_mass_kg: Option<f64>,
+    /// [N] believed tug thrust (default: `tug.thrust.thrust_n`)
+    #[serde(default)]
+    pub thrust_n: Option<f64>,
+    /// [m] believed tether anchor `a2` in `B2` (default: `debris.anchor_b2_m`)
+    #[serde(default)]
+    pub debris_anchor_b2_m: Option<[f64; 3]>,
+    /// [N] believed tether axial stiffness EA (default: `tether.ea_n`)
+    #[serde(default)]
+    pub tether_ea_n: Option<f64>,
+    /// [m] believed nominal (unstretched, deployed) tether length (default: `tether.length_m`)
+    #[serde(default)]
+    pub tether_length_m: Option<f64>,
+    /// [m] believed offset travel per axis `δ_max` (default: `offset.travel_m`)
+    #[serde(default)]
+    pub offset_travel_m: Option<f64>,
+    /// [deg] believed pose attitude noise per axis, 1σ (default:
+    /// `sensors.pose.attitude_noise_deg`)
+    #[serde(default)]
+    pub pose_attitude_noise_deg: Option<f64>,
+    /// [m] believed pose position noise per axis, 1σ (default: `sensors.pose.position_noise_m`)
+    #[serde(default)]
+    pub pose_position_noise_m: Option<f64>,
+    /// [N] believed load-cell noise, 1σ (default: `sensors.tension.noise_n`)
+    #[serde(default)]
+    pub tension_noise_n: Option<f64>,
+    /// [deg] believed exit-direction noise per axis, 1σ (default: `sensors.direction.noise_deg`)
+    #[serde(default)]
+    pub direction_noise_deg: Option<f64>,
+    /// [deg] believed tug attitude noise per axis, 1σ (default:
+    /// `sensors.tug_attitude.attitude_noise_deg`)
+    #[serde(default)]
+    pub tug_attitude_noise_deg: Option<f64>,
     /// [-] Safe takes in the slack of a slack or broken tether alone (default false;
     /// `Config::safe_take_up_slack`)
     #[serde(default)]

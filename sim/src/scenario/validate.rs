@@ -8,7 +8,9 @@ use std::fmt::Display;
 use tst_hal::field::{self, FieldError};
 
 use super::error::ScenarioError;
-use super::schema::{Dispersions, FaultKind, FaultSpec, Sampling, ScenarioFile};
+use super::schema::{
+    ControllerSection, Dispersions, FaultKind, FaultSpec, Sampling, ScenarioFile, WinchSection,
+};
 
 type R<T> = Result<T, ScenarioError>;
 
@@ -260,18 +262,63 @@ pub fn validate(f: &ScenarioFile) -> R<()> {
     non_negative("sensors.winch.rate_noise_m_s", s.winch.rate_noise_m_s)?;
     non_negative("sensors.offset.quantum_m", s.offset.quantum_m)?;
 
-    if let Some(j) = f
-        .controller
-        .as_ref()
-        .and_then(|c| c.nominal_debris_inertia_kg_m2.as_ref())
-    {
-        inertia("controller.nominal_debris_inertia_kg_m2", j)?;
+    if let Some(c) = &f.controller {
+        controller(c, w)?;
     }
     faults(&f.faults, f.duration_s)?;
     if let Some(d) = &f.dispersions {
         dispersions(d)?;
     }
     finite3("initial.system_rate_deg_s", &f.initial.system_rate_deg_s)?;
+    Ok(())
+}
+
+/// The `[controller]` beliefs: each as its truth counterpart is checked
+/// (`controller.debris_mass_kg`).
+fn controller(c: &ControllerSection, w: &WinchSection) -> R<()> {
+    let p = |name: &str| format!("controller.{name}");
+    if let Some(j) = &c.nominal_debris_inertia_kg_m2 {
+        inertia(&p("nominal_debris_inertia_kg_m2"), j)?;
+    }
+    for (name, v) in [
+        ("debris_mass_kg", c.debris_mass_kg),
+        ("tug_mass_kg", c.tug_mass_kg),
+        ("tether_ea_n", c.tether_ea_n),
+    ] {
+        if let Some(v) = v {
+            positive(&p(name), v)?;
+        }
+    }
+    for (name, v) in [
+        ("thrust_n", c.thrust_n),
+        ("offset_travel_m", c.offset_travel_m),
+        ("pose_attitude_noise_deg", c.pose_attitude_noise_deg),
+        ("pose_position_noise_m", c.pose_position_noise_m),
+        ("tension_noise_n", c.tension_noise_n),
+        ("direction_noise_deg", c.direction_noise_deg),
+        ("tug_attitude_noise_deg", c.tug_attitude_noise_deg),
+    ] {
+        if let Some(v) = v {
+            non_negative(&p(name), v)?;
+        }
+    }
+    if let Some(a) = &c.debris_anchor_b2_m {
+        finite3(&p("debris_anchor_b2_m"), a)?;
+    }
+    if let Some(l) = c.tether_length_m {
+        let path = p("tether_length_m");
+        let l = positive(&path, l)?;
+        at(
+            &path,
+            field::require("", l >= w.min_length_m, "shorter than the winch minimum"),
+            format_args!(", {l} m < winch.min_length_m = {} m", w.min_length_m),
+        )?;
+        at(
+            &path,
+            field::require("", l <= w.max_length_m, "longer than the winch maximum"),
+            format_args!(", {l} m > winch.max_length_m = {} m", w.max_length_m),
+        )?;
+    }
     Ok(())
 }
 

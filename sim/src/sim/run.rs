@@ -8,7 +8,7 @@ use tst_controller::DebrisTruth;
 
 use crate::devices::{Bench, Devices, TruthSample};
 use crate::faults::FaultInjector;
-use crate::flight::{flight_computer, FlightComputer, TickError};
+use crate::flight::{flight_computer, ControllerBelief, FlightComputer, TickError};
 use crate::integrate::{IntegrationError, Stats};
 use crate::model::{Commands, Model, State, StateVec};
 use crate::scenario::Scenario;
@@ -78,6 +78,8 @@ pub struct Simulation {
     faults: FaultInjector,
     /// [m] the tug-side offset command (an actuated tug offset holds a constant one)
     tug_offset_cmd_m: [f64; 2],
+    /// what the controller believes (none without a controller)
+    belief: Option<ControllerBelief>,
     /// integration counters so far
     pub stats: Stats,
 }
@@ -97,14 +99,20 @@ impl Simulation {
         options: RunOptions,
         nominal: &Scenario,
     ) -> Result<Self, SimError> {
-        Self::with_flight_computer(scenario, options, |devices| {
+        let mut sim = Self::with_flight_computer(scenario, options, |devices| {
             flight_computer(options.policy, nominal, devices).map_err(SimError::ControllerConfig)
-        })
+        })?;
+        sim.belief = sim
+            .belief
+            .as_ref()
+            .map(|_| ControllerBelief::of(scenario, nominal));
+        Ok(sim)
     }
 
     /// A simulation whose loop is closed by the flight computer `make` builds over the
     /// simulated devices (the SIL runner, or a processor-in-the-loop bridge); `None` holds
-    /// length and offset.
+    /// length and offset. The summary records the controller's belief as configured from
+    /// `scenario` itself ([`ControllerBelief`]) whenever `options.policy` flies one.
     pub fn with_flight_computer(
         scenario: &Scenario,
         options: RunOptions,
@@ -115,6 +123,9 @@ impl Simulation {
         let devices = Devices::new(&bench);
         let n_ticks = (scenario.file.duration_s / scenario.tick_s()).round() as u64;
         let flight = make(&devices)?;
+        let belief = flight
+            .as_ref()
+            .map(|_| ControllerBelief::of(scenario, scenario));
         Ok(Self {
             scenario: scenario.clone(),
             options,
@@ -133,6 +144,7 @@ impl Simulation {
                 .offset
                 .as_ref()
                 .map_or([0.0; 2], |o| o.command_m),
+            belief,
             stats: Stats::default(),
         })
     }
@@ -327,7 +339,8 @@ impl Simulation {
             progress(self.tick, self.n_ticks + 1);
         }
         let wall_s = start.elapsed().as_secs_f64();
-        let summary = Summary::of(&self.scenario, &self.options, &rows, &self.stats, wall_s);
+        let mut summary = Summary::of(&self.scenario, &self.options, &rows, &self.stats, wall_s);
+        summary.controller_belief = self.belief.clone();
         Ok(RunOutput { rows, summary })
     }
 }

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use tst_controller::FaultFlags;
 
-use crate::flight::Policy;
+use crate::flight::{ControllerBelief, Policy};
 use crate::integrate::Stats;
 use crate::scenario::Scenario;
 use crate::telemetry::Row;
@@ -91,6 +91,9 @@ pub struct Summary {
     pub final_mode: String,
     /// [s] each fault the supervisor raised (snake_case name), and when it first did
     pub faults: BTreeMap<String, f64>,
+    /// what the flight controller believed about the plant, and whether that is the
+    /// truth the run simulated (`plant_known`); null without a controller (`hold`)
+    pub controller_belief: Option<ControllerBelief>,
 }
 
 /// [s] each fault raised in `rows` and the time it was first raised.
@@ -131,7 +134,8 @@ pub fn crossing_period(t: &[f64], x: &[f64]) -> Option<f64> {
 }
 
 impl Summary {
-    /// Summarise a run.
+    /// Summarise a run whose controller (if any) was configured from `scenario` itself;
+    /// a run configured from another scenario sets [`Summary::controller_belief`] after.
     pub fn of(
         scenario: &Scenario,
         opts: &RunOptions,
@@ -222,6 +226,10 @@ impl Summary {
             events: stats.events,
             final_mode: last.mode.to_string(),
             faults: first_faults(rows),
+            controller_belief: opts
+                .policy
+                .offset_enabled()
+                .map(|_| ControllerBelief::of(scenario, scenario)),
         }
     }
 }

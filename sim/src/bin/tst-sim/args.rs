@@ -275,6 +275,22 @@ pub struct PrecheckArgs {
     /// with --simulate: worker threads [default: one per core]
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// with --envelope --simulate: fly N dispersed plants per cell, drawn from the
+    /// scenario's [dispersions] (inertia, products, sensor noise, thrust, travel, EA; the
+    /// cell's initial rate is kept exactly as the cell defines it: the rate magnitude and
+    /// direction dispersions are not applied), the controller configured from the belief;
+    /// one row per cell and plant, a cell's loop "yes" only when every plant makes it;
+    /// the cells are predicted with the robust verdict (unless --belief-only)
+    #[arg(long, value_name = "N", requires = "simulate")]
+    pub plants: Option<usize>,
+    /// with --envelope: predict the cells with the robust verdict (worst case over the
+    /// corners of [dispersions]) also without --plants
+    #[arg(long, requires = "envelope", conflicts_with = "belief_only")]
+    pub robust: bool,
+    /// the verdict of the belief alone (the controller's own pre-check), without the
+    /// worst case over the declared [dispersions]
+    #[arg(long)]
+    pub belief_only: bool,
     /// no progress bar
     #[arg(long, short)]
     pub quiet: bool,

@@ -9,8 +9,9 @@ use indicatif::ProgressBar;
 use serde::Serialize;
 use tst_sim::flight::Policy;
 use tst_sim::precheck_plan::{
-    cells_table, run_envelope, verdict, verdict_text, write_envelope, Cell, Confusion, Envelope,
-    EnvelopeResult, Grid, Progress, Verdict, DEFAULT_DIRECTIONS, DEFAULT_RATES,
+    cells_table, robust_verdict, run_envelope, verdict, verdict_text, write_envelope, Cell,
+    Confusion, Envelope, EnvelopeResult, Grid, Prediction, Progress, RobustVerdict, Verdict,
+    DEFAULT_DIRECTIONS, DEFAULT_RATES,
 };
 use tst_sim::scenario::Scenario;
 
@@ -51,12 +52,63 @@ impl Progress for Bar {
     }
 }
 
-/// `--json` of the verdict.
+/// `--json` of the verdict: the belief's verdict (as with `--belief-only`), and the
+/// robust one beside it.
 #[derive(Serialize)]
 struct VerdictJson<'a> {
     scenario: &'a str,
     #[serde(flatten)]
     verdict: &'a Verdict,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robust: Option<RobustJson<'a>>,
+}
+
+/// The robust verdict in `--json`.
+#[derive(Serialize)]
+struct RobustJson<'a> {
+    /// [-] every plant of the declared uncertainty stabilizes within the budget
+    within_budget: bool,
+    /// [-] the scenario declares `[dispersions]`
+    dispersed: bool,
+    /// [-] plants evaluated (the belief and the corners) and those within the budget
+    plants: usize,
+    plants_within_budget: usize,
+    /// the worst plant, its factors, and its full verdict
+    worst_plant: String,
+    worst: &'a tst_sim::precheck_plan::CornerVerdict,
+    /// every plant: its factors, verdict and predicted time
+    corners: Vec<CornerLine>,
+}
+
+#[derive(Serialize)]
+struct CornerLine {
+    corner: tst_sim::precheck_plan::Corner,
+    within_budget: bool,
+    capturable: bool,
+    time_to_stabilize_s: Option<f64>,
+}
+
+impl<'a> RobustJson<'a> {
+    fn of(r: &'a RobustVerdict) -> Self {
+        RobustJson {
+            within_budget: r.within_budget,
+            dispersed: r.dispersed,
+            plants: r.corners.len(),
+            plants_within_budget: r.plants_within_budget(),
+            worst_plant: r.worst().corner.label(),
+            worst: r.worst(),
+            corners: r
+                .corners
+                .iter()
+                .map(|c| CornerLine {
+                    corner: c.corner,
+                    within_budget: c.verdict.within_budget(),
+                    capturable: c.verdict.report.capturable,
+                    time_to_stabilize_s: c.verdict.time_to_stabilize_s(),
+                })
+                .collect(),
+        }
+    }
 }
 
 /// `--json` of the envelope.
@@ -75,15 +127,33 @@ pub fn precheck(a: &PrecheckArgs) -> Outcome {
     if a.envelope {
         return envelope(a, scenario, policy);
     }
-    let v = verdict(&scenario, policy, a.budget)?;
+    if a.belief_only {
+        let v = verdict(&scenario, policy, a.budget)?;
+        if a.json {
+            let j = VerdictJson {
+                scenario: scenario.name(),
+                verdict: &v,
+                robust: None,
+            };
+            outln!("{}", serde_json::to_string_pretty(&j)?);
+        } else {
+            out!("{}", verdict_text(scenario.name(), &v));
+        }
+        return Ok(());
+    }
+    let r = robust_verdict(&scenario, policy, a.budget)?;
     if a.json {
         let j = VerdictJson {
             scenario: scenario.name(),
-            verdict: &v,
+            verdict: &r.belief,
+            robust: Some(RobustJson::of(&r)),
         };
         outln!("{}", serde_json::to_string_pretty(&j)?);
     } else {
-        out!("{}", verdict_text(scenario.name(), &v));
+        out!(
+            "{}",
+            tst_sim::precheck_plan::robust_text(scenario.name(), &r)
+        );
     }
     Ok(())
 }
@@ -108,6 +178,12 @@ fn envelope(a: &PrecheckArgs, scenario: Scenario, policy: Policy) -> Outcome {
         simulate: a.simulate,
         seed: a.seed,
         jobs: a.jobs,
+        plants: a.plants,
+        prediction: if !a.belief_only && (a.robust || a.plants.is_some()) {
+            Prediction::Robust
+        } else {
+            Prediction::Belief
+        },
     };
     let progress = Bar {
         show: a.simulate && !a.quiet,
@@ -133,37 +209,64 @@ fn envelope(a: &PrecheckArgs, scenario: Scenario, policy: Policy) -> Outcome {
     let runs = m.run_duration_s.map_or("pre-check only".to_string(), |d| {
         format!("closed loop simulated (runs of {d:.0} s, seed {})", m.seed)
     });
+    let plants = m.plants.map_or(String::new(), |p| {
+        format!(" × {p} dispersed plants = {n} runs")
+    });
     outln!(
-        "{}: envelope of {n} cells ({nr} rates × {nd} directions), policy {}, budget {:.0} s; {runs}; {wall_s:.1} s wall",
+        "{}: envelope of {} cells ({nr} rates × {nd} directions){plants}, policy {}, budget {:.0} s; {runs}; {wall_s:.1} s wall",
         m.scenario,
+        nr * nd,
         m.policy.as_str(),
         m.budget_s
     );
     let count = |f: &dyn Fn(&Cell) -> bool| r.cells.iter().filter(|c| f(c)).count();
+    // one row per cell and plant: a cell counted once, at its first plant
+    let first = |c: &Cell| c.plant.is_none_or(|p| p == 1);
+    let cells = count(&first);
+    let predicted = match m.prediction {
+        Prediction::Belief => "pre-check",
+        Prediction::Robust => "robust pre-check (worst case over [dispersions])",
+    };
     outln!(
-        "  pre-check: within the budget in {} of {n} cells",
-        count(&|c| c.predicted_within_budget)
+        "  {predicted}: within the budget in {} of {cells} cells",
+        count(&|c| first(c) && c.predicted_within_budget)
     );
     if let Some(c) = confusion {
+        let plants = m
+            .plants
+            .map_or(String::new(), |p| format!(" (every one of its {p} plants)"));
         outln!(
-            "  closed loop: within the budget in {} of {n} cells",
+            "  closed loop: within the budget with every constraint met in {} of {cells} cells{plants}",
             c.yes_yes + c.no_yes
         );
-        outln!(
-            "  agreement {}/{} ({:.1} %): both yes {}, both no {}, pre-check yes but loop no {}, pre-check no but loop yes {}",
-            c.agreeing(),
-            c.cells(),
-            100.0 * c.agreement(),
-            c.yes_yes,
-            c.no_no,
-            c.yes_no,
-            c.no_yes
-        );
-        if c.agreeing() < c.cells() {
+        print_confusion("cells", &c);
+        if let (Some(_), Some(rc)) = (m.plants, r.row_confusion()) {
+            outln!(
+                "  closed loop, per plant: within the budget in {} of {n} runs, with every constraint met in {}",
+                count(&|c| c.simulated_within_budget == Some(true)),
+                rc.yes_yes + rc.no_yes
+            );
+            print_confusion("runs (cell × plant)", &rc);
+        }
+        if c.agreeing() < c.cells() || r.disagreements().next().is_some() {
             outln!("  where they disagree:");
             out!("{}", cells_table(&r, false));
         }
     }
     outln!("  wrote {}", out.display());
     Ok(())
+}
+
+/// The agreement line of `c`, over `what`.
+fn print_confusion(what: &str, c: &Confusion) {
+    outln!(
+        "  agreement {}/{} {what} ({:.1} %): both yes {}, both no {}, false yes (pre-check yes, loop misses the budget or a constraint) {}, pre-check no but loop yes {}",
+        c.agreeing(),
+        c.cells(),
+        100.0 * c.agreement(),
+        c.yes_yes,
+        c.no_no,
+        c.yes_no,
+        c.no_yes
+    );
 }

@@ -125,4 +125,7 @@ pub fn print_summary(s: &Summary) {
         s.slack_s,
         s.min_separation_m
     );
+    if let Some(b) = &s.controller_belief {
+        outln!("  {}", b.line());
+    }
 }

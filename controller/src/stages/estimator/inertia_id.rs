@@ -20,7 +20,7 @@
 //! from, and small unmodelled torques would otherwise bias it. Derivation and numbers:
 //! `docs/controller.md` §1.
 
-use crate::params::DebrisInertia;
+use crate::plant::DebrisInertia;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use tst_hal::field;
 

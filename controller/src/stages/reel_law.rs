@@ -1,5 +1,5 @@
-//! Reel law: the winch as a tension servo that holds the tension on its reference whatever
-//! the anchor does, modulates the reference to drain rotational energy through the
+//! Stage 9 of the tick, the reel law: the winch as a tension servo that holds the tension
+//! on its reference whatever the anchor does, modulates the reference to drain rotational energy through the
 //! fixed-anchor torque, and keeps the tether away from slack, overload and the hard stops.
 //!
 //! The tether is stiff (`k = EA/l` ≈ 1000 N/m, a few centimetres of stretch at the towing
@@ -20,11 +20,11 @@
 //! `k_E = ζ_E · 2√(T_n |a2| J⊥) / |a2|²` derived from the nominal plant.
 
 use crate::config::Config;
-use crate::gate::WinchState;
 use crate::math::slew;
 use crate::math::ClampTo;
-use crate::measures::Measured;
-use crate::params::Anchor;
+use crate::plant::Plant;
+use crate::stages::gate::WinchState;
+use crate::stages::measures::EstimatedMeasures;
 use crate::types::Mode;
 use nalgebra::Vector3;
 
@@ -96,13 +96,14 @@ pub struct ReelParams {
 }
 
 impl ReelParams {
-    /// `critical_damping_n_m_s`: the pendulum's `2√(T_n |a2| J⊥)`
-    /// ([`crate::params::pendulum_critical_damping_n_m_s`]).
-    pub(crate) fn of(config: &Config, anchor: &Anchor, critical_damping_n_m_s: f32) -> ReelParams {
-        let t_n = config.nominal_tension_n();
-        let m = config.reduced_mass_kg();
+    /// The law's parameters from the configuration and the plant: the outer loop's gains
+    /// from the reduced mass, the modulation gain `k_E` from the pendulum's critical
+    /// damping, the floors scaled with the towing tension.
+    pub(crate) fn of(config: &Config, plant: &Plant) -> ReelParams {
+        let t_n = plant.nominal_tension_n();
+        let m = plant.reduced_mass_kg();
         let w_o = config.reel_outer_loop_rad_s;
-        let a2_sq = anchor.a2_b2_m().norm_squared();
+        let a2_sq = plant.anchor().a2_b2_m().norm_squared();
         ReelParams {
             tick_s: config.tick_s,
             ea_n: config.tether_ea_n,
@@ -113,7 +114,8 @@ impl ReelParams {
             outer_stiffness_n_m: m * w_o * w_o,
             outer_damping_n_s_m: 2.0 * config.reel_damping_ratio * w_o * m,
             // the anchor lever is validated non-zero
-            energy_gain_n_s_m: config.reel_energy_damping_ratio * critical_damping_n_m_s / a2_sq,
+            energy_gain_n_s_m: config.reel_energy_damping_ratio * plant.critical_damping_n_m_s()
+                / a2_sq,
             // A weak tow (low thrust) has a low mean tension: the floors scale down with it
             // so the modulation keeps room below the mean and the slack guard does not
             // fire on ordinary swings.
@@ -304,7 +306,7 @@ pub struct ReelInputs<'a> {
     /// [-] the estimator has converged
     pub converged: bool,
     /// [-] the debris measures
-    pub measured: &'a Measured,
+    pub measured: &'a EstimatedMeasures,
     /// [m] anchor position `p2` in `B2`
     pub p2_b2_m: Vector3<f32>,
     /// [N] fresh tension
@@ -345,7 +347,7 @@ impl ReelLaw {
         *self = ReelLaw::new(&self.params);
     }
 
-    /// Stage 6b of the tick: feed-forward, tension loop and limits; returns the command.
+    /// Stage 9 of the tick: feed-forward, tension loop and limits; returns the command.
     ///
     /// Standby holds zero, Safe pays out only to shed an overload (both restart the
     /// loop), Check runs the tension loop without modulation, Detumble and Stable with it.
@@ -383,7 +385,9 @@ impl ReelLaw {
                 self.restart_loop();
                 (self.safe_rate(i.tension_n), ReelTerms::default())
             }
-            Mode::Check => self.desired_rate(i.tension_n, i.winch, 0.0, feedforward_m_s),
+            Mode::Check | Mode::Taut => {
+                self.desired_rate(i.tension_n, i.winch, 0.0, feedforward_m_s)
+            }
             Mode::Detumble | Mode::Stable => {
                 self.desired_rate(i.tension_n, i.winch, modulation_n, feedforward_m_s)
             }

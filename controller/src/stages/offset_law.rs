@@ -1,4 +1,5 @@
-//! Offset law: place the debris-side anchor so the tether torque damps the spin.
+//! Stage 8 of the tick, the offset law: place the debris-side anchor so the tether torque
+//! damps the spin.
 //!
 //! The tether torque on the debris is `τ = T p2 × e` with `p2 = a2 + u·m_u + v·m_v`. The
 //! fixed part `T a2 × e` is the undamped pendulum; the offset adds `A δ` with
@@ -10,12 +11,11 @@
 //! command. Derivation: `docs/controller.md` §2.
 
 use crate::config::Config;
-use crate::gate::OffsetState;
 use crate::math::ClampTo;
 use crate::math::{normalize, saturate, slew};
-use crate::measures::Measured;
-use crate::params::Anchor;
-use crate::types::Mode;
+use crate::plant::{Anchor, Plant};
+use crate::stages::gate::OffsetState;
+use crate::stages::measures::EstimatedMeasures;
 use nalgebra::Vector3;
 
 /// [N] the regularisation scales with the tension, but never below this one (keeps the
@@ -61,17 +61,12 @@ pub struct OffsetParams {
 }
 
 impl OffsetParams {
-    /// `critical_damping_n_m_s`: the pendulum's `2√(T_n |a2| J⊥)`
-    /// ([`crate::params::pendulum_critical_damping_n_m_s`]).
-    /// `swing_moment_kg_m2`: `J⊥` ([`crate::params::DebrisInertia::perpendicular_moment_kg_m2`]).
-    pub(crate) fn of(
-        config: &Config,
-        anchor: Anchor,
-        critical_damping_n_m_s: f32,
-        swing_moment_kg_m2: f32,
-    ) -> OffsetParams {
+    /// The law's parameters from the configuration and the plant: the damping gain is
+    /// `ζ_d` times the pendulum's critical damping, the follow amplitude is set by the
+    /// pendulum frequency `√(T_n |a2| / J⊥)`.
+    pub(crate) fn of(config: &Config, plant: &Plant) -> OffsetParams {
         OffsetParams {
-            anchor,
+            anchor: *plant.anchor(),
             travel_m: config.offset_travel_m,
             step_m: config.offset_max_rate_m_s * config.tick_s,
             step_change_m: config.offset_max_accel_m_s2 * config.tick_s * config.tick_s,
@@ -79,8 +74,8 @@ impl OffsetParams {
             max_accel_m_s2: config.offset_max_accel_m_s2,
             time_constant_s: config.offset_time_constant_s,
             follow_amplitude_m: {
-                let k = config.nominal_tension_n() * anchor.a2_b2_m().norm();
-                let w_p = libm::sqrtf(k / swing_moment_kg_m2);
+                let k = plant.pendulum_stiffness_n_m();
+                let w_p = libm::sqrtf(k / plant.swing_moment_kg_m2());
                 let a = FOLLOW_PHASE_RAD * config.offset_max_rate_m_s / w_p;
                 if a.is_finite() && a > 0.0 {
                     a.min(config.offset_travel_m)
@@ -88,7 +83,7 @@ impl OffsetParams {
                     config.offset_travel_m
                 }
             },
-            damping_gain_n_m_s: config.offset_damping_ratio * critical_damping_n_m_s,
+            damping_gain_n_m_s: config.offset_damping_ratio * plant.critical_damping_n_m_s(),
             align_gain_n_m: config.offset_align_gain_n_m,
             torque_limit_n_m: config.offset_torque_limit_n_m,
             regularisation: config.offset_regularisation,
@@ -141,6 +136,20 @@ impl OffsetParams {
     pub fn enabled(&self) -> bool {
         self.enabled
     }
+}
+
+/// What the offset law is told to do this tick: the controller picks it from the
+/// supervisor's mode and the estimate's convergence (`law_modes`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum OffsetLawMode {
+    /// Hold the anchor where it is, rate-limited only (Safe; Standby, whose reel is parked).
+    #[default]
+    Hold,
+    /// Bring the anchor back to zero offset, acceleration-limited (Check; Detumble and
+    /// Stable on an estimate that has not converged).
+    Recentre,
+    /// Damp the swing: the damping target, acceleration-limited (Detumble and Stable).
+    Damp,
 }
 
 /// What the offset stage passes on.
@@ -200,20 +209,21 @@ impl OffsetLaw {
         self.cmd_m
     }
 
-    /// Stage 6a of the tick: target, stuck-axis rules and limits; returns the command.
+    /// Stage 8 of the tick: target, stuck-axis rules and limits; returns the command.
     ///
-    /// The law acts in Detumble and Stable with a direction and a tension, elsewhere the
-    /// target is zero. Degraded (an acknowledged stage fault), only the axes that still
+    /// The law damps ([`OffsetLawMode::Damp`]) with a direction and a tension, elsewhere
+    /// the target is zero. Degraded (an acknowledged stage fault), only the axes that still
     /// move are solved for. A stuck axis is never driven: its target is where it stands,
     /// in every mode, so the command (and the reel feed-forward built on it) matches what
     /// the stage does. Safe holds the anchor where it is: with the winch or a sensor in
-    /// doubt, a moving anchor would change the span the reel may not follow. Elsewhere the
+    /// doubt, a moving anchor would change the span the reel may not follow
+    /// ([`OffsetLawMode::Hold`]). Elsewhere the
     /// command is acceleration-limited so the reel can follow the span rate it causes.
     pub fn update(
         &mut self,
-        mode: Mode,
+        mode: OffsetLawMode,
         degraded: bool,
-        m: &Measured,
+        m: &EstimatedMeasures,
         tension_n: Option<f32>,
         stage: &OffsetState,
     ) -> OffsetCommand {
@@ -221,7 +231,7 @@ impl OffsetLaw {
             .travel_m
             .map_or(self.params.travel_m, |t| t.min(self.params.travel_m));
         let prev = self.cmd_m;
-        let active = matches!(mode, Mode::Detumble | Mode::Stable);
+        let active = mode == OffsetLawMode::Damp;
         let here = (stage.u_m, stage.v_m);
         let (target, tau_d) = match (active, m.e_b2, tension_n) {
             (true, Some(e), Some(t)) => {
@@ -236,7 +246,7 @@ impl OffsetLaw {
             }
             _ => ((0.0, 0.0), Vector3::zeros()),
         };
-        let cmd = if mode == Mode::Safe {
+        let cmd = if mode == OffsetLawMode::Hold {
             self.limit(prev, hold_stuck(stage, prev))
         } else {
             self.limit_smooth(prev, self.step_m, hold_stuck(stage, target))

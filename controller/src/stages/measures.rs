@@ -4,14 +4,14 @@
 //! `e_B2 = R_B2N e_N`, `ω_rel = ω̂_B2 − R_B2N ω_ON_N`, `ω∥ = ω_rel·e`,
 //! `ω⊥ = |ω_rel − ω∥ e|`, anchor angle `∠(p2, e_B2)`. Stateless.
 
-use crate::estimator::Estimate;
-use crate::gate::Sensed;
 use crate::math::angle_between;
+use crate::stages::estimator::Estimate;
+use crate::stages::gate::Sensed;
 use nalgebra::Vector3;
 
 /// What the measures stage passes on.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Measured {
+pub struct EstimatedMeasures {
     /// [rad/s] estimated debris rate relative to `O`, in `B2` (0 before the estimator has
     /// a state)
     pub omega_rel_b2_rad_s: Vector3<f32>,
@@ -26,10 +26,10 @@ pub struct Measured {
     pub anchor_angle_rad: f32,
 }
 
-impl Measured {
+impl EstimatedMeasures {
     /// The measures of this tick.
     #[inline]
-    pub fn of(estimate: &Estimate, sensed: &Sensed) -> Measured {
+    pub fn of(estimate: &Estimate, sensed: &Sensed) -> EstimatedMeasures {
         let q_nb2 = estimate.q_nb2;
         let omega_on_n = sensed
             .tug
@@ -55,7 +55,7 @@ impl Measured {
             }
             None => (0.0, 0.0, 0.0),
         };
-        Measured {
+        EstimatedMeasures {
             omega_rel_b2_rad_s: omega_rel,
             e_b2,
             omega_perp_rad_s: omega_perp,

@@ -13,8 +13,8 @@
 
 use crate::config::Config;
 use crate::math::{normalize, quat, unit3, vec3};
-use crate::params::Anchor;
-use crate::time::{age_s, Tick};
+use crate::plant::Anchor;
+use crate::stages::time::{age_s, Tick};
 use crate::types::{Inputs, ReadErrors, WriteErrors};
 use nalgebra::{UnitQuaternion, Vector3};
 use tst_hal::{

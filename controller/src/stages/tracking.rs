@@ -1,4 +1,4 @@
-//! Stage 5a of the tick, actuator tracking: the winch rate and the offset position that the
+//! Stage 5 of the tick, actuator tracking: the winch rate and the offset position that the
 //! commands the devices hold give through their known dynamics, against the readbacks.
 //!
 //! The models are the drives of SPEC §3: the winch rate loop
@@ -13,7 +13,7 @@
 //! `offset_tracking`.
 
 use crate::config::Config;
-use crate::gate::Sensed;
+use crate::stages::gate::Sensed;
 use crate::types::WriteReport;
 
 /// [-] the servo solution evaluates `e^{−x}` on arguments halved down to at most this
@@ -119,7 +119,7 @@ impl ActuatorMonitor {
         self.commanded = [reel_rate_m_s, offset_m.0, offset_m.1];
     }
 
-    /// Stage 5a of the tick: advance the models over `dt_s` on the held commands and
+    /// Stage 5 of the tick: advance the models over `dt_s` on the held commands and
     /// compare them with this tick's readbacks.
     ///
     /// ```

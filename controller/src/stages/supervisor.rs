@@ -1,14 +1,15 @@
-//! Mode and fault supervisor: `Standby → Check → Detumble ⇄ Stable`, `Safe` on faults.
+//! Stage 6 of the tick, the mode and fault supervisor:
+//! `Standby → Check → Detumble ⇄ Stable`, `Safe` on faults.
 //!
 //! Timers count controller ticks (`tick_s` each), not clock differences, so a faulty
 //! clock cannot stretch or freeze them. Mode table: `docs/controller.md` §5.
 
 use crate::config::Config;
-use crate::estimator::Estimate;
-use crate::gate::Sensed;
-use crate::measures::Measured;
-use crate::time::Tick;
-use crate::tracking::Tracking;
+use crate::stages::estimator::Estimate;
+use crate::stages::gate::Sensed;
+use crate::stages::measures::EstimatedMeasures;
+use crate::stages::time::Tick;
+use crate::stages::tracking::Tracking;
 use crate::types::{FaultFlags, Mode, ReadErrors, WriteErrors};
 
 /// [s] ceiling of the boot and mode clocks (keeps them finite).
@@ -21,6 +22,9 @@ pub const BREAK_AVERAGE_S: f32 = 2.0;
 pub const FAULT_DEBOUNCE_TICKS: u32 = 2;
 /// [-] Safe entries the latch can remember (`Config::safe_latch_entries` is at most this).
 pub const SAFE_LATCH_MEMORY: usize = crate::config::MAX_SAFE_LATCH_ENTRIES as usize;
+/// [s] how often Taut asks for the pre-check again: the estimate and the pendulum change,
+/// and a later verdict may find the tether can be held through a detumble
+pub const TAUT_RECHECK_S: f32 = 30.0;
 
 /// The supervisor's parameters: timeouts, limits and mode-transition thresholds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -235,7 +239,7 @@ impl Health {
 
 /// What the estimator says about the debris this tick.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Measures {
+pub struct EstimateStatus {
     /// [-] the estimator has a state
     pub initialised: bool,
     /// [-] the estimator has converged
@@ -252,12 +256,12 @@ pub struct Measures {
     pub anchor_angle_rad: f32,
 }
 
-impl Measures {
+impl EstimateStatus {
     /// The supervisor's view of the estimate: usable only together with a tether direction.
     #[inline]
-    pub fn of(estimate: &Estimate, measured: &Measured) -> Measures {
+    pub fn of(estimate: &Estimate, measured: &EstimatedMeasures) -> EstimateStatus {
         let has_e = measured.e_b2.is_some();
-        Measures {
+        EstimateStatus {
             initialised: estimate.initialised && has_e,
             converged: estimate.converged && has_e,
             restarted: estimate.restarted,
@@ -324,6 +328,10 @@ pub struct Supervisor {
     latched: bool,
     /// [-] Check has waited `check_max_s` for convergence
     check_overdue: bool,
+    /// [-] the pre-check made for this detumble found the tether cannot be held taut
+    tether_refused: bool,
+    /// [s] time in Taut since the pre-check was last asked for
+    recheck_s: f32,
 }
 
 impl Supervisor {
@@ -349,6 +357,8 @@ impl Supervisor {
             safe_next: 0,
             latched: false,
             check_overdue: false,
+            tether_refused: false,
+            recheck_s: 0.0,
         }
     }
 
@@ -458,7 +468,7 @@ impl Supervisor {
     /// Advance the pose-acceptance timer: it runs from the last sample the estimator used
     /// while the stream delivers (a dropout, or no tug attitude to apply a sample with,
     /// restarts it); returns `pose_rejected`.
-    fn pose_rejected(&mut self, h: &Health, m: &Measures) -> bool {
+    fn pose_rejected(&mut self, h: &Health, m: &EstimateStatus) -> bool {
         let c = &self.params;
         let t = &mut self.timers;
         let quiet = !Self::fresh(h.pose_age_s, c.pose_rejected_timeout_s);
@@ -502,7 +512,7 @@ impl Supervisor {
         ]
     }
 
-    fn evaluate_faults(&mut self, h: &Health, m: &Measures) -> FaultFlags {
+    fn evaluate_faults(&mut self, h: &Health, m: &EstimateStatus) -> FaultFlags {
         let (clock_backwards, clock_read, clock_frozen, clock_jump) = self.clock_faults(h);
         let (tension_overload, slack, tether_break) = self.tension_faults(h);
         let pose_rejected = self.pose_rejected(h, m);
@@ -572,7 +582,7 @@ impl Supervisor {
     }
 
     /// Advance one tick and return the mode to apply this tick.
-    pub fn update(&mut self, h: &Health, m: &Measures) -> Mode {
+    pub fn update(&mut self, h: &Health, m: &EstimateStatus) -> Mode {
         let dt = self.params.tick_s;
         self.boot_s = (self.boot_s + dt).min(MAX_MODE_TIME_S);
         self.ticks = self.ticks.saturating_add(1);
@@ -586,6 +596,14 @@ impl Supervisor {
         self.offset_only_s = 0.0;
         self.step_mode(h, m, dt);
         self.mode
+    }
+
+    /// Tell the supervisor the verdict of the pre-check made for the detumble under way
+    /// (before [`Supervisor::update`]; the controller reads it off the pre-check stage):
+    /// `true` when the tether cannot be held taut through it. Detumble then gives way to
+    /// Taut, and Taut to Detumble once a later pre-check no longer says so.
+    pub fn set_tether_refused(&mut self, refused: bool) {
+        self.tether_refused = refused;
     }
 
     /// A fault is active: Safe. Offset-stage faults alone are held in Safe for
@@ -615,7 +633,7 @@ impl Supervisor {
     }
 
     /// No fault: the mode sequence.
-    fn step_mode(&mut self, h: &Health, m: &Measures, dt: f32) {
+    fn step_mode(&mut self, h: &Health, m: &EstimateStatus, dt: f32) {
         let c = self.params;
         // an estimate that is lost or started over ends the laws' work: back to Check
         let estimate_lost = !m.initialised || m.restarted;
@@ -649,7 +667,21 @@ impl Supervisor {
                     self.check_overdue = self.mode_time_s >= c.check_max_s;
                 }
             }
-            Mode::Detumble if estimate_lost => self.enter(Mode::Check),
+            Mode::Detumble | Mode::Taut if estimate_lost => self.enter(Mode::Check),
+            Mode::Detumble if self.tether_refused => {
+                self.recheck_s = 0.0;
+                self.enter(Mode::Taut);
+            }
+            Mode::Taut => {
+                // the pendulum and the estimate change: ask again, now and then
+                self.recheck_s += dt;
+                if !self.tether_refused {
+                    self.enter(Mode::Detumble);
+                } else if self.recheck_s >= TAUT_RECHECK_S {
+                    self.recheck_s = 0.0;
+                    self.precheck_due = true;
+                }
+            }
             Mode::Detumble => {
                 let calm = m.converged
                     && m.omega_perp_rad_s < c.stable_enter_omega_perp_rad_s

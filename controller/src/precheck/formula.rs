@@ -1,139 +1,79 @@
-//! Capability pre-check (the paper's "estimation formula"): can the tether hold and damp
-//! the debris spin, how long will it take, and what axial spin stays.
-//!
-//! [`precheck()`] is a pure function of the parameters and the state at the start of
-//! detumbling; [`Precheck`] is the tick's stage around it (run on the Check → Detumble
-//! tick, the residual axial spin refined afterwards). Derivation, assumptions and the
-//! numbers it was checked against: `docs/precheck.md`.
+//! The pre-check's formula (the paper's "estimation formula"): from the parameters and the
+//! state at the start of the detumble, whether the pendulum and the controller's work can
+//! hold the spin, how long the detumble takes and what axial spin stays. A pure function;
+//! derivation, assumptions and the numbers it was checked against: `docs/precheck.md`.
 
-use crate::config::Config;
 use crate::math::ClampTo;
 use crate::math::{angle_between, normalize, sin_cos};
-use crate::measures::Measured;
-use crate::offset_law::OffsetParams;
-use crate::params::{Anchor, DebrisInertia};
-use crate::reel_law::ReelParams;
-use crate::supervisor::SupervisorParams;
-use crate::types::Mode;
+use crate::precheck::offset_stage::OffsetStage;
+use crate::precheck::params::PrecheckParams;
+use crate::precheck::reel_loop::ReelLoop;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// [s] value reported as the time to stabilise when the spin will not be stabilised.
 pub const NEVER_S: f32 = 1.0e6;
-/// [s] time constant of the low-pass that refines the residual axial spin in Detumble
-/// and Stable (the estimate at Check comes from a just-converged filter).
-pub const RESIDUAL_SPIN_FILTER_S: f32 = 20.0;
+
+/// [-] load-cell σ the true tension may dip below a reference held at its floor
+const TENSION_DIP_SIGMAS: f32 = 3.0;
 /// [N] floor of `EA` in the stretch margin `(T − T_min) l / EA`.
 pub const MIN_STRETCH_STIFFNESS_N: f32 = 1.0;
-/// [rad] below this reversal phase the stage counts as reversing instantly.
-pub const INSTANT_REVERSAL_RAD: f32 = 1.0e-4;
+/// [-] largest `sin(θ_a/2)` a captured swing is evaluated at (θ_a ≈ 175°: the top of the
+/// well, where the swing's period and so its damping time diverge logarithmically)
+const MAX_SWING_MODULUS: f32 = 0.999;
+/// [-] below this `sin(θ_a/2)` (θ_a < 1.1°) a swing counts as small
+const SMALL_SWING_MODULUS: f32 = 0.01;
 
-/// The pre-check's parameters: the plant, and the limits and gains of the modules whose
-/// behaviour it predicts (offset law, reel law, supervisor), taken from their parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PrecheckParams {
-    /// [kg·m²] nominal debris inertia
-    j_b2: Matrix3<f32>,
-    /// [kg·m²] axial moment of the end state, the tether along the anchor: `â2ᵀ J â2`
-    axial_moment_end_kg_m2: f32,
-    /// [m] anchor geometry
-    anchor: Anchor,
-    /// [N] steady towing tension `T_n`
-    nominal_tension_n: f32,
-    /// [N] tether working-load limit
-    working_limit_n: f32,
-    /// [N] minimum tension the mission accepts
-    tension_min_n: f32,
-    /// [-] the offset channel is in use
-    offset_enabled: bool,
-    /// [m] offset travel `δ_max`
-    travel_m: f32,
-    /// [N·m] desired-torque saturation of the offset law
-    torque_limit_n_m: f32,
-    /// [N·m·s] damping gain of the offset law
-    damping_gain_n_m_s: f32,
-    /// [-] the offset stage's motion limits
-    stage: Stage,
-    /// [-] the reel law's tension loop, rooms still zero (set around the tension used)
-    reel: ReelLoop,
-    /// [N] slack threshold of the reel law
-    slack_guard_n: f32,
-    /// [m/s] winch rate limit
-    winch_max_rate_m_s: f32,
-    /// [m/s²] winch acceleration limit
-    winch_max_accel_m_s2: f32,
-    /// [s] slack longer than this is a fault (the supervisor's)
-    slack_timeout_s: f32,
-    /// [m] deployed length the mission plans with
-    planned_length_m: f32,
-    /// [N] tether axial stiffness EA
-    ea_n: f32,
-    /// [rad/s] Detumble → Stable threshold on the perpendicular rate
-    stable_omega_perp_rad_s: f32,
-    /// [rad] Detumble → Stable threshold on the anchor angle
-    stable_anchor_angle_rad: f32,
-    /// [s] Detumble → Stable hold time
-    stable_hold_s: f32,
-    /// [s] time budget the detumble is judged against
-    budget_s: f32,
-    /// [-] per-tick weight of the residual-spin refinement, `min(tick / 20 s, 1)`
-    residual_filter_weight: f32,
+/// The physical limit that decides a "no" (or the budget), named in the verdict with the
+/// value that broke it and the bound it broke (`limit_value_si`, `limit_bound_si`, in the
+/// unit each variant names).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PrecheckLimit {
+    /// nothing stands in the way (the verdict is yes), or not computed
+    #[default]
+    None,
+    /// [N] the mean (thrust-given) tension is at or below the reel law's slack guard or the
+    /// mission's tension floor: the tether cannot be held taut at all
+    TensionFloor,
+    /// [N] the reel law's reference floor less three load-cell σ (how far the true tension
+    /// dips below a reference held at that floor) is below the mission's floor: the tether
+    /// cannot be held above `T_min` through a detumble's modulation
+    TensionDip,
+    /// [m/s] the anchor's fastest motion along the tether over the first swing, plus the
+    /// bodies' approach and the reel law's correction from the mean tension to the floor,
+    /// exceeds the winch's rate
+    WinchRate,
+    /// [m/s²] the anchor's largest acceleration along the tether exceeds the winch's
+    WinchAccel,
+    /// [s] over the top, the tether runs slack each turn for longer than the slack timeout
+    SlackPerTurn,
+    /// [m] the reel's lag behind a tumbling anchor exceeds the stretch between the mean
+    /// tension and the floor
+    TautTracking,
+    /// [rad] the offset stage cannot reverse within half a swing (reversal phase ≥ π): the
+    /// saturated offset does no net work
+    OffsetReversal,
+    /// [s] the predicted time, with the declared margin of the time model
+    /// (`precheck_time_margin`), exceeds the budget
+    Budget,
 }
 
-impl PrecheckParams {
-    pub(crate) fn of(
-        config: &Config,
-        inertia: DebrisInertia,
-        offset: &OffsetParams,
-        reel: &ReelParams,
-        supervisor: &SupervisorParams,
-    ) -> PrecheckParams {
-        let planned_length_m = config.tether_nominal_length_m;
-        let a2_hat = offset.anchor().a2_hat_b2();
-        PrecheckParams {
-            j_b2: *inertia.j_b2(),
-            axial_moment_end_kg_m2: a2_hat.dot(&(inertia.j_b2() * a2_hat)),
-            anchor: *offset.anchor(),
-            nominal_tension_n: reel.nominal_tension_n(),
-            working_limit_n: supervisor.tension_working_limit_n(),
-            tension_min_n: supervisor.tension_min_n(),
-            offset_enabled: supervisor.offset_enabled(),
-            travel_m: offset.travel_m(),
-            torque_limit_n_m: offset.torque_limit_n_m(),
-            damping_gain_n_m_s: offset.damping_gain_n_m_s(),
-            stage: Stage {
-                rate_m_s: offset.max_rate_m_s(),
-                accel_m_s2: offset.max_accel_m_s2(),
-                lag_s: offset.time_constant_s(),
-            },
-            reel: ReelLoop::of(reel, planned_length_m),
-            slack_guard_n: reel.slack_guard_n(),
-            winch_max_rate_m_s: reel.winch_max_rate_m_s(),
-            winch_max_accel_m_s2: reel.winch_max_accel_m_s2(),
-            slack_timeout_s: supervisor.slack_timeout_s(),
-            planned_length_m,
-            ea_n: config.tether_ea_n,
-            stable_omega_perp_rad_s: supervisor.stable_enter_omega_perp_rad_s(),
-            stable_anchor_angle_rad: supervisor.stable_enter_anchor_angle_rad(),
-            stable_hold_s: supervisor.stable_hold_s(),
-            budget_s: config.precheck_budget_s,
-            residual_filter_weight: (config.tick_s / RESIDUAL_SPIN_FILTER_S).min(1.0),
-        }
-    }
-
-    /// [s] time budget the detumble is judged against.
-    pub fn budget_s(&self) -> f32 {
-        self.budget_s
-    }
-
-    /// [N] the tension the prediction is made at: the towing tension `T_n`, or the
-    /// measured one when the tow is too weak to hold the tether taut (`T_n ≤ T_min`).
-    pub fn sustained_tension_n(&self, measured_n: Option<f32>) -> f32 {
-        if self.nominal_tension_n > self.tension_min_n {
-            self.nominal_tension_n
-        } else {
-            measured_n.unwrap_or(0.0)
-        }
+impl PrecheckLimit {
+    /// [-] the limit says the tether cannot be held taut through a detumble (the tow too
+    /// weak, the winch unable to follow the anchor, slack every turn, the reel's lag beyond
+    /// the tether's stretch), as opposed to a detumble that is only slow ([`Self::Budget`])
+    /// or an offset that cannot help ([`Self::OffsetReversal`]): the controller then does
+    /// not try.
+    pub fn tether_cannot_be_held(self) -> bool {
+        matches!(
+            self,
+            Self::TensionFloor
+                | Self::TensionDip
+                | Self::WinchRate
+                | Self::WinchAccel
+                | Self::SlackPerTurn
+                | Self::TautTracking
+        )
     }
 }
 
@@ -188,81 +128,21 @@ pub struct PrecheckReport {
     pub reel_tracking: f32,
     /// [s] predicted saturated-damping phase (offset bang-bang plus tension modulation)
     pub saturated_s: f32,
-}
-
-/// The pre-check stage: runs [`precheck()`] on the tick the supervisor asks for it, then
-/// refines the residual axial spin while the laws work.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Precheck {
-    params: PrecheckParams,
-    report: PrecheckReport,
-    /// [-] the supervisor asked for the pre-check on a tick that had a pose update: it
-    /// runs on the next tick
-    pending: bool,
-}
-
-impl Precheck {
-    /// No report yet (`computed` false).
-    #[inline(never)] // start-up code: one copy, not one per caller (firmware flash)
-    pub fn new(params: &PrecheckParams) -> Precheck {
-        Precheck {
-            params: *params,
-            report: PrecheckReport::default(),
-            pending: false,
-        }
-    }
-
-    /// Back to the state of [`Precheck::new`].
-    pub fn reset(&mut self) {
-        *self = Precheck::new(&self.params);
-    }
-
-    /// The last report.
-    pub fn report(&self) -> &PrecheckReport {
-        &self.report
-    }
-
-    /// Stage 5b of the tick. `due`: the supervisor hands Check over to Detumble now.
-    /// `pose_tick`: this tick's estimator has already run a pose update (with the inertia
-    /// identification, the tick's heaviest stage); a pre-check due then runs one tick
-    /// later, so the two never share a tick's instruction budget (`docs/firmware.md`).
-    /// Only the report waits: the laws do not read it.
-    ///
-    /// The spin that stays is reported all along, not only at Check: the estimate made
-    /// there comes from a just-converged filter, so it is refined (low-pass over
-    /// [`RESIDUAL_SPIN_FILTER_S`]) as the estimate improves.
-    pub fn update(
-        &mut self,
-        due: bool,
-        pose_tick: bool,
-        mode: Mode,
-        m: &Measured,
-        tension_n: Option<f32>,
-    ) -> PrecheckReport {
-        let p = &self.params;
-        let run = (due && !pose_tick) || self.pending;
-        self.pending = due && pose_tick && !self.pending;
-        if run {
-            self.report = precheck(
-                p,
-                m.omega_rel_b2_rad_s,
-                m.e_b2.unwrap_or_else(Vector3::x),
-                p.sustained_tension_n(tension_n),
-                p.budget_s,
-            );
-        }
-        if matches!(mode, Mode::Detumble | Mode::Stable) && self.report.computed {
-            if let Some(e) = m.e_b2 {
-                let live = residual_axial_spin_rad_s(p, &m.omega_rel_b2_rad_s, &e);
-                let r = &mut self.report.residual_axial_spin_rad_s;
-                *r += (live - *r) * p.residual_filter_weight;
-                if !r.is_finite() {
-                    *r = 0.0;
-                }
-            }
-        }
-        self.report
-    }
+    /// [m/s] fastest anchor motion along the tether over the first swing (planar swing on
+    /// the pendulum's well, from the initial energy)
+    pub anchor_speed_m_s: f32,
+    /// [m/s] speed at which the two bodies approach each other (measured: the pose
+    /// sensor's separation rate; 0 when they separate): the reel must take it in too
+    pub approach_m_s: f32,
+    /// [m/s] reel rate the reel law adds to pull the tension from the floor back to the
+    /// mean, `k_P (T − T_min)`: the winch must have it on top of the anchor's motion
+    pub tension_correction_m_s: f32,
+    /// [-] what decides the verdict when it is "no" ([`PrecheckLimit::None`] for a yes)
+    pub limit: PrecheckLimit,
+    /// [SI, the unit of `limit`] the value that broke the limit
+    pub limit_value_si: f32,
+    /// [SI, the unit of `limit`] the bound it broke
+    pub limit_bound_si: f32,
 }
 
 /// The state at the start of the detumble, and what follows from it directly.
@@ -311,8 +191,6 @@ struct Start {
 /// assert!(r.capturable && r.stabilizable_within_budget);
 /// # Ok::<(), tst_hal::FieldError>(())
 /// ```
-// Out of line: it runs once per detumble, and the tick's budget is set by the other ticks.
-#[inline(never)]
 pub fn precheck(
     p: &PrecheckParams,
     omega_rel_b2_rad_s: Vector3<f32>,
@@ -320,8 +198,32 @@ pub fn precheck(
     tension_n: f32,
     budget_s: f32,
 ) -> PrecheckReport {
+    precheck_approaching(p, omega_rel_b2_rad_s, e_b2, tension_n, budget_s, 0.0)
+}
+
+/// [`precheck()`] for two bodies that approach each other at `approach_m_s` (m/s, along
+/// the tether; 0 or negative: they do not): the winch must take that in on top of the
+/// anchor's motion (`docs/precheck.md` §4e). The flight controller passes the pose
+/// sensor's separation rate; the planner the initial state's.
+// Out of line: it runs once per detumble, and the tick's budget is set by the other ticks.
+#[inline(never)]
+pub fn precheck_approaching(
+    p: &PrecheckParams,
+    omega_rel_b2_rad_s: Vector3<f32>,
+    e_b2: Vector3<f32>,
+    tension_n: f32,
+    budget_s: f32,
+    approach_m_s: f32,
+) -> PrecheckReport {
     let mut rep = PrecheckReport {
         time_to_stabilize_s: NEVER_S,
+        // NaN-safe: an unknown approach counts as none (the pose sensor's own faults are
+        // the supervisor's)
+        approach_m_s: if approach_m_s > 0.0 {
+            approach_m_s
+        } else {
+            0.0
+        },
         ..PrecheckReport::default()
     };
     let (Some(e), true) = (
@@ -336,6 +238,22 @@ pub fn precheck(
     // The mean tension is the thrust's: at or below the slack threshold of the reel law the
     // slack prevention reels in for good and the tether cannot be held taut.
     if st.t <= p.slack_guard_n || st.t <= p.tension_min_n || st.k_pend <= 0.0 {
+        rep.set_limit(
+            PrecheckLimit::TensionFloor,
+            st.t,
+            p.slack_guard_n.max(p.tension_min_n),
+        );
+        return rep;
+    }
+    // The modulation may take the reference down to its floor, and the loop holds the
+    // load cell's reading there: the true tension then dips three σ of its noise below.
+    let dip_n = st.reel.floor_n - TENSION_DIP_SIGMAS * p.tension_sigma_n;
+    let above_floor = dip_n >= p.tension_min_n; // NaN-safe: NaN is not above
+    if !above_floor {
+        rep.set_limit(PrecheckLimit::TensionDip, dip_n, p.tension_min_n);
+        return rep;
+    }
+    if !winch_follows(p, &st, &mut rep) {
         return rep;
     }
     let t_spin = spin_down_s(p, &st, &mut rep);
@@ -356,10 +274,59 @@ pub fn precheck(
     } else {
         NEVER_S
     };
-    rep.stabilizable_within_budget = budget_s.is_finite()
-        && rep.time_to_stabilize_s < NEVER_S
-        && rep.time_to_stabilize_s <= budget_s;
+    // the time model's declared uncertainty: a yes needs the budget with that to spare
+    let charged_s = rep.time_to_stabilize_s * (1.0 + p.time_margin);
+    rep.stabilizable_within_budget =
+        budget_s.is_finite() && rep.time_to_stabilize_s < NEVER_S && charged_s <= budget_s;
+    if !rep.stabilizable_within_budget && rep.limit == PrecheckLimit::None {
+        rep.set_limit(PrecheckLimit::Budget, charged_s, budget_s);
+    }
     rep
+}
+
+impl PrecheckReport {
+    /// Name the limit that decides the verdict (the first one found is kept).
+    fn set_limit(&mut self, limit: PrecheckLimit, value_si: f32, bound_si: f32) {
+        if self.limit == PrecheckLimit::None {
+            self.limit = limit;
+            self.limit_value_si = value_si;
+            self.limit_bound_si = bound_si;
+        }
+    }
+}
+
+/// Can the winch follow the anchor over the first swing (fills the anchor-speed fields of
+/// `rep`, and its limit when not)? Planar swing on the pendulum's well `k = T|a2|` from the
+/// initial energy `E0`: `ω(θ)² = 2(E0 − k(1 − cos θ))/J`, the anchor moves along the tether
+/// at `|a2| sin θ ω(θ)`, fastest at `cos θ* = (√((E0 − k)² + 3k²) − (E0 − k)) / (3k)`
+/// (`docs/precheck.md` §4e). On top of it come the bodies' own approach (`approach_m_s`
+/// of the report) and the reel law's `k_P (T − T_min)` that pulls a tension sagging to the
+/// floor back to the mean: the winch's rate must cover all three, or the tether runs slack
+/// whenever the anchor comes back toward the tug. The anchor's
+/// acceleration along the tether is at most `|a2| (ω_max² + k/J)`.
+fn winch_follows(p: &PrecheckParams, st: &Start, rep: &mut PrecheckReport) -> bool {
+    let (k, j, e0) = (st.k_pend, st.j_swing, rep.energy_j.max(0.0));
+    let d = e0 - k;
+    let c = ((libm::sqrtf(d * d + 3.0 * k * k) - d) / (3.0 * k)).clamp_to(-1.0, 1.0);
+    let w2 = (2.0 * (e0 - k * (1.0 - c)) / j).max(0.0);
+    let speed = st.a2_len * libm::sqrtf(((1.0 - c * c) * w2).max(0.0));
+    let correction = p.reel.kp_m_s_n * (st.t - p.tension_min_n).max(0.0);
+    rep.anchor_speed_m_s = speed;
+    rep.tension_correction_m_s = correction;
+    let accel = st.a2_len * (2.0 * e0 / j + k / j);
+    // NaN-safe: a speed that does not compare as within the limit is refused
+    let need = speed + rep.approach_m_s + correction;
+    let rate_ok = need <= p.winch_max_rate_m_s;
+    let accel_ok = accel <= p.winch_max_accel_m_s2;
+    if !rate_ok {
+        rep.set_limit(PrecheckLimit::WinchRate, need, p.winch_max_rate_m_s);
+        false
+    } else if !accel_ok {
+        rep.set_limit(PrecheckLimit::WinchAccel, accel, p.winch_max_accel_m_s2);
+        false
+    } else {
+        true
+    }
 }
 
 /// The initial state's numbers, the per-axis authority and the capture verdict (filled
@@ -566,7 +533,19 @@ fn spin_down_s(p: &PrecheckParams, st: &Start, rep: &mut PrecheckReport) -> f32 
     let tracks = rep.capturable || tracking_error_m <= stretch_margin_m;
     if rep.capturable {
         0.0
-    } else if !(follows || slack_tolerated) || !tracks {
+    } else if !(follows || slack_tolerated) {
+        rep.set_limit(
+            PrecheckLimit::SlackPerTurn,
+            slack_per_turn_s,
+            p.slack_timeout_s,
+        );
+        NEVER_S
+    } else if !tracks {
+        rep.set_limit(
+            PrecheckLimit::TautTracking,
+            tracking_error_m,
+            stretch_margin_m,
+        );
         NEVER_S
     } else {
         let tumble = Tumble {
@@ -583,7 +562,15 @@ fn spin_down_s(p: &PrecheckParams, st: &Start, rep: &mut PrecheckReport) -> f32 
         };
         let tau = tumble.torque_n_m(omega_a0);
         rep.spin_down_torque_n_m = if tau.is_finite() { tau } else { 0.0 };
-        slow_down_time_s(st.j_swing, omega_a0, omega_cap, &|w| tumble.torque_n_m(w))
+        // The capture ends a turn: where in its turn the debris is when the rate reaches
+        // the capture rate is not known, so one more turn at that rate is charged
+        // (`docs/precheck.md` §4e).
+        let last_turn_s = if omega_cap > 0.0 {
+            2.0 * core::f32::consts::PI / omega_cap
+        } else {
+            NEVER_S
+        };
+        slow_down_time_s(st.j_swing, omega_a0, omega_cap, &|w| tumble.torque_n_m(w)) + last_turn_s
     }
 }
 
@@ -623,6 +610,8 @@ fn offset_damping_s(
     } else if eta > 0.0 {
         slow_down_time_s(j_perp_max, omega_c0, omega_sat, &|w| swing.torque_n_m(w))
     } else {
+        let phase = omega_n * p.stage.reversal_s(tau_off / st.t);
+        rep.set_limit(PrecheckLimit::OffsetReversal, phase, core::f32::consts::PI);
         NEVER_S
     };
     rep.saturated_s = t_sat;
@@ -678,50 +667,6 @@ fn reel_damping_s(
     }
 }
 
-/// The offset stage as a torque source that must reverse: travel, rate and acceleration
-/// limits and the servo lag.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Stage {
-    /// [m/s] rate limit
-    rate_m_s: f32,
-    /// [m/s²] acceleration limit of the command
-    accel_m_s2: f32,
-    /// [s] servo time constant
-    lag_s: f32,
-}
-
-impl Stage {
-    /// [s] time to move from `−δ` to `+δ` (trapezoidal rate profile) plus the servo lag.
-    fn reversal_s(&self, delta_m: f32) -> f32 {
-        let (v, a) = (self.rate_m_s, self.accel_m_s2);
-        if !(v > 0.0 && a > 0.0 && delta_m > 0.0) {
-            return if delta_m > 0.0 { f32::INFINITY } else { 0.0 };
-        }
-        let span = 2.0 * delta_m;
-        let move_s = if span >= v * v / a {
-            span / v + v / a
-        } else {
-            2.0 * libm::sqrtf(span / a)
-        };
-        move_s + self.lag_s
-    }
-
-    /// [-] fraction of the ideal square-wave work `(2/π) T δ` the stage delivers when the
-    /// torque must change sign every half period of an oscillation at `omega` (rad/s) and
-    /// the stage reverses between `±δ` over the phase `φ = ω t_rev`: `sin φ / φ`, zero for
-    /// `φ ≥ π` (a stage that cannot finish its reversal lags a quarter period: no net work).
-    fn efficiency(&self, omega_rad_s: f32, delta_m: f32) -> f32 {
-        let phi = omega_rad_s.abs() * self.reversal_s(delta_m);
-        if !phi.is_finite() || phi >= core::f32::consts::PI {
-            0.0
-        } else if phi < INSTANT_REVERSAL_RAD {
-            1.0
-        } else {
-            (sin_cos(phi).0 / phi).clamp_to(0.0, 1.0)
-        }
-    }
-}
-
 /// A debris rotating through full turns on the tether.
 #[derive(Debug, Clone, Copy)]
 struct Tumble {
@@ -733,7 +678,7 @@ struct Tumble {
     delta_m: f32,
     /// [m/s] fastest anchor motion along the tether the winch follows (`v_w`)
     follow_m_s: f32,
-    stage: Stage,
+    stage: OffsetStage,
     reel: ReelLoop,
 }
 
@@ -786,7 +731,8 @@ impl Swing {
     /// clipped and slew-limited, is delivered at `Re H(j2ω_n)`: power `s_a ρ m̄`.
     fn torque_n_m(&self, omega_a_rad_s: f32) -> f32 {
         let w = omega_a_rad_s.abs();
-        let offset = core::f32::consts::FRAC_2_PI * self.offset_n_m;
+        let large = large_swing_factor(w, self.omega_n_rad_s);
+        let offset = core::f32::consts::FRAC_2_PI * self.offset_n_m * large;
         let tension = if self.omega_n_rad_s > 0.0 && w > 0.0 {
             let s_a = 0.5 * self.a2_m * w * w / self.omega_n_rad_s;
             s_a * self.rho
@@ -801,168 +747,40 @@ impl Swing {
     }
 }
 
-/// The reel law's tension loop (`reel_law.rs`, `docs/controller.md` §3) seen from its
-/// reference: how much of a modulation request reaches the tension.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct ReelLoop {
-    /// [N/m] axial stiffness `EA/l` at the planned length
-    stiffness_n_m: f32,
-    /// [kg] reduced mass `m*`
-    reduced_mass_kg: f32,
-    /// [m/(s·N)] proportional gain `k_P = ω_c / k`
-    kp_m_s_n: f32,
-    /// [s] span-rate observer time constant
-    observer_s: f32,
-    /// [N/m] outer-loop stiffness `k_l`
-    outer_stiffness_n_m: f32,
-    /// [N·s/m] outer-loop damping `k_v`
-    outer_damping_n_s_m: f32,
-    /// [s] winch rate-loop lag
-    winch_lag_s: f32,
-    /// [s] time constant of the base-tension tracker
-    base_s: f32,
-    /// [N/s] slew limit of the tension reference
-    slew_n_s: f32,
-    /// [N·s/m] modulation gain `k_E`
-    gain_n_s_m: f32,
-    /// [N] floor of the reference (the reel law's, scaled for a weak tow)
-    floor_n: f32,
-    /// [N] ceiling of the reference
-    ceiling_n: f32,
-    /// [N] room of the reference below the mean (the reel law's scaled floor)
-    room_dn_n: f32,
-    /// [N] room of the reference above the mean
-    room_up_n: f32,
-}
-
-/// Complex product `a·b` of `(re, im)` pairs.
-fn c_mul(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
-    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
-}
-
-/// Complex quotient `a/b` of `(re, im)` pairs (non-finite when `b = 0`).
-fn c_div(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
-    let d = b.0 * b.0 + b.1 * b.1;
-    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
-}
-
-/// [N] `⟨|sin ψ| min(A |sin ψ|, c)⟩` over a period: the component in phase with a
-/// sinusoid of a request of amplitude `amp_n` (N) clipped at `clip_n` (N), per unit
-/// amplitude of the sinusoid; `A/2` unclipped, `(2/π) c` for a square wave.
-fn clipped_in_phase_n(amp_n: f32, clip_n: f32) -> f32 {
-    let c = clip_n.max(0.0);
-    // NaN-safe: only a positive amplitude contributes
-    if amp_n.is_nan() || amp_n <= 0.0 || c.is_nan() {
-        return 0.0;
+/// [-] Share of the small-angle swing's damping power that a swing of rate amplitude
+/// `omega_a` (rad/s, at the bottom) on the pendulum of small-angle frequency `omega_n`
+/// (rad/s) keeps (`docs/precheck.md` §4e): the one stage axis that makes the swing torque
+/// has the lever `|cos θ|`, and a large swing lingers near its turning points, so the mean
+/// `⟨|θ̇ cos θ|⟩ = ω_n S(θ_a) / K(k)` against `(2/π) ω_a` for a small swing:
+/// `π S / (4 K k)`, `k = sin(θ_a/2) = ω_a / (2ω_n)`, `S = ∫₀^θa |cos θ| dθ`, `K` the
+/// complete elliptic integral of the first kind. 1 for a small swing, → 0 as the swing
+/// reaches the top. The tension channel is charged the same share (its lever
+/// `|a2| sin θ θ̇` is below the small-angle `|a2| θ θ̇` as well).
+fn large_swing_factor(omega_a_rad_s: f32, omega_n_rad_s: f32) -> f32 {
+    if !(omega_n_rad_s > 0.0 && omega_a_rad_s > 0.0) {
+        return 1.0;
     }
-    if amp_n <= c {
-        return 0.5 * amp_n;
+    // k < 1: a swing; the capture phase starts below the top of the well
+    let k = (0.5 * omega_a_rad_s / omega_n_rad_s).min(MAX_SWING_MODULUS);
+    if k < SMALL_SWING_MODULUS {
+        return 1.0;
     }
-    if amp_n.is_infinite() {
-        // the square-wave limit
-        return core::f32::consts::FRAC_2_PI * c;
+    // K(k) = π / (2 AGM(1, √(1 − k²))): four AGM steps reach f32 precision for k ≤ 0.999
+    let (mut a, mut b) = (1.0_f32, libm::sqrtf((1.0 - k * k).max(0.0)));
+    for _ in 0..5 {
+        let m = 0.5 * (a + b);
+        b = libm::sqrtf(a * b);
+        a = m;
     }
-    let r = c / amp_n;
-    let cos_psi = libm::sqrtf((1.0 - r * r).max(0.0));
-    // asin through atan2f (libm's asinf works in f64, software on the M4F)
-    let psi0 = libm::atan2f(r, cos_psi);
-    (amp_n * (psi0 - r * cos_psi) + 2.0 * c * cos_psi) / core::f32::consts::PI
-}
-
-impl ReelLoop {
-    /// The reel law's loop at the planned length `length_m`, rooms zero.
-    fn of(reel: &ReelParams, length_m: f32) -> ReelLoop {
-        // the length the law's gains are scheduled on: inside the winch's range
-        let length_m = reel.length_in_range_m(length_m);
-        ReelLoop {
-            stiffness_n_m: reel.stiffness_n_m(length_m),
-            reduced_mass_kg: reel.reduced_mass_kg(),
-            kp_m_s_n: reel.proportional_gain(length_m),
-            observer_s: reel.observer_time_constant_s(),
-            outer_stiffness_n_m: reel.outer_stiffness_n_m(),
-            outer_damping_n_s_m: reel.outer_damping_n_s_m(),
-            winch_lag_s: reel.winch_lag_s(),
-            base_s: reel.base_tension_time_constant_s(),
-            slew_n_s: reel.tension_ref_rate_n_s(),
-            gain_n_s_m: reel.energy_gain_n_s_m(),
-            floor_n: reel.tension_ref_floor_n(),
-            ceiling_n: reel.tension_ref_ceiling_n(),
-            room_dn_n: 0.0,
-            room_up_n: 0.0,
-        }
-    }
-
-    /// The loop with the reference's rooms around the sustained tension `tension_n` (N):
-    /// the mean sits at `tension_n` clamped to the reference's floor and ceiling.
-    fn around(&self, tension_n: f32) -> ReelLoop {
-        let base_n = tension_n.min(self.ceiling_n).max(self.floor_n);
-        ReelLoop {
-            room_dn_n: (base_n - self.floor_n).max(0.0),
-            room_up_n: (self.ceiling_n - base_n).max(0.0),
-            ..*self
-        }
-    }
-
-    /// [-] `Re H(jω)`, the in-phase share of a reference modulation at `omega_rad_s`
-    /// (rad/s) that appears in the tension, in `[0, 1]` (0 for a non-positive frequency).
-    ///
-    /// Relative motion `m* ẍ = −T`, tether `T = k(x − l)`, winch `l̇ = W u`,
-    /// `W = 1/(1 + τ_w s)`; the observer sees `F s x` (`F = 1/(1 + τ s)`), the reference
-    /// is `B T + ΔT + k_v F s x + k_l l` (`B = 1/(1 + τ_b s)` the base tracker) and
-    /// `u = F s x + k_P (T − T_ref)`. With `A = 1/(m* s²) + 1/k`:
-    /// `H = W k_P / (s A − W F/(m* s) + W k_P (1 − B) + W k_P k_v F/(m* s) + W k_P k_l A)`.
-    /// `H(0) = 0`: the thrust fixes the mean tension (`docs/controller.md` §3).
-    fn tracking(&self, omega_rad_s: f32) -> f32 {
-        let w = omega_rad_s;
-        let m = self.reduced_mass_kg;
-        if !(w > 0.0 && m > 0.0 && self.stiffness_n_m > 0.0) {
-            return 0.0;
-        }
-        let one = (1.0, 0.0);
-        let s = (0.0, w);
-        let scale = |a: (f32, f32), k: f32| (a.0 * k, a.1 * k);
-        let add = |a: (f32, f32), b: (f32, f32)| (a.0 + b.0, a.1 + b.1);
-        let winch = c_div(one, (1.0, self.winch_lag_s * w));
-        let obs = c_div(one, (1.0, self.observer_s * w));
-        let base = c_div(one, (1.0, self.base_s * w));
-        // A = 1/(m* s²) + 1/k = −1/(m* ω²) + 1/k
-        let a = (1.0 / self.stiffness_n_m - 1.0 / (m * w * w), 0.0);
-        let wkp = scale(winch, self.kp_m_s_n);
-        // F/(m* s)
-        let f_ms = c_div(obs, (0.0, m * w));
-        let mut den = c_mul(s, a);
-        den = add(den, scale(c_mul(winch, f_ms), -1.0));
-        den = add(den, c_mul(wkp, (1.0 - base.0, -base.1)));
-        den = add(den, scale(c_mul(wkp, f_ms), self.outer_damping_n_s_m));
-        den = add(den, scale(c_mul(wkp, a), self.outer_stiffness_n_m));
-        let h = c_div(wkp, den);
-        if h.0.is_finite() {
-            h.0.clamp_to(0.0, 1.0)
-        } else {
-            0.0
-        }
-    }
-
-    /// [N] `ρ m̄` of §4d: the tension change in phase with a sinusoid, per unit of its
-    /// amplitude, that the loop delivers for a request of amplitude `request_n` (N) at
-    /// `omega_rad_s` (rad/s) — slew-limited to `Ṫ_ref,max/ω`, clipped at the room below
-    /// the mean in the half period that asks for less and at the room above in the other,
-    /// times [`Self::tracking`].
-    fn in_phase_n(&self, request_n: f32, omega_rad_s: f32) -> f32 {
-        self.tracking(omega_rad_s.abs()) * self.clipped_n(request_n, omega_rad_s)
-    }
-
-    /// [N] `m̄` of §4d: [`Self::in_phase_n`] before the loop's filtering, per unit amplitude
-    /// of the sinusoid.
-    fn clipped_n(&self, request_n: f32, omega_rad_s: f32) -> f32 {
-        let w = omega_rad_s.abs();
-        let amp = if w > 0.0 && request_n > 0.0 {
-            request_n.min(self.slew_n_s / w)
-        } else {
-            0.0
-        };
-        0.5 * (clipped_in_phase_n(amp, self.room_dn_n) + clipped_in_phase_n(amp, self.room_up_n))
-    }
+    let k_ell = core::f32::consts::FRAC_PI_2 / a;
+    // sin θ_a = 2k√(1 − k²); S = sin θ_a below 90°, 2 − sin θ_a beyond (k² > ½)
+    let sin_theta_a = 2.0 * k * libm::sqrtf((1.0 - k * k).max(0.0));
+    let s = if k * k <= 0.5 {
+        sin_theta_a
+    } else {
+        2.0 - sin_theta_a
+    };
+    (core::f32::consts::PI * s / (4.0 * k_ell * k)).clamp_to(0.0, 1.0)
 }
 
 /// [rad/s] the axial spin that survives the detumble, `L·e / (â2ᵀ J â2)`, from the rate
@@ -1026,5 +844,46 @@ fn slow_down_time_s(
         t.min(NEVER_S)
     } else {
         NEVER_S
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::large_swing_factor;
+
+    /// The large-swing share against the pendulum itself: `⟨|θ̇ cos θ|⟩` over a quarter
+    /// period (= the whole period, by symmetry) of `θ̈ = −ω_n² sin θ` from the bottom at
+    /// `ω_a`, integrated in time by RK4 (not through the elliptic integral the formula
+    /// uses), over the small-angle `(2/π) ω_a`.
+    #[test]
+    fn the_large_swing_share_matches_a_pendulum_integrated_in_time() {
+        let wn = 0.111_f64;
+        for amp_deg in [5.0_f64, 30.0, 60.0, 90.0, 120.0, 150.0, 170.0] {
+            let wa = 2.0 * wn * (amp_deg.to_radians() / 2.0).sin();
+            let f = |th: f64| -wn * wn * th.sin();
+            let (mut th, mut w, mut t, mut acc) = (0.0_f64, wa, 0.0_f64, 0.0_f64);
+            let dt = 1.0e-3;
+            while w > 0.0 {
+                let g = |th: f64, w: f64| (w * th.cos()).abs();
+                let (k1t, k1w) = (w, f(th));
+                let (k2t, k2w) = (w + 0.5 * dt * k1w, f(th + 0.5 * dt * k1t));
+                let (k3t, k3w) = (w + 0.5 * dt * k2w, f(th + 0.5 * dt * k2t));
+                let (k4t, k4w) = (w + dt * k3w, f(th + dt * k3t));
+                let (th1, w1) = (
+                    th + dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t),
+                    w + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w),
+                );
+                acc += 0.5 * dt * (g(th, w) + g(th1, w1.max(0.0)));
+                th = th1;
+                w = w1;
+                t += dt;
+            }
+            let share = (acc / t) / (core::f64::consts::FRAC_2_PI * wa);
+            let formula = f64::from(large_swing_factor(wa as f32, wn as f32));
+            assert!(
+                (formula - share).abs() < 2.0e-3,
+                "{amp_deg}°: formula {formula:.4}, pendulum {share:.4}"
+            );
+        }
     }
 }

@@ -1,0 +1,183 @@
+//! Capability pre-check (the paper's "estimation formula"): can the tether hold and damp
+//! the debris spin, how long will it take, and what axial spin stays.
+//!
+//! [`precheck()`] is a pure function of the parameters and the state at the start of
+//! detumbling (`formula.rs`); [`Precheck`] is the tick's stage around it (stage 7, run on
+//! the Check → Detumble tick, the residual axial spin refined afterwards). Its parameters
+//! (`params.rs`) hold the plant and copies of the gains of the laws it predicts; the
+//! models it predicts them with are the reel law's tension loop (`reel_loop.rs`) and the
+//! offset stage's reversal (`offset_stage.rs`). Derivation, assumptions and the numbers
+//! it was checked against: `docs/precheck.md`.
+
+mod formula;
+mod offset_stage;
+mod params;
+mod reel_loop;
+
+pub use formula::{
+    precheck, precheck_approaching, residual_axial_spin_rad_s, PrecheckLimit, PrecheckReport,
+    MIN_STRETCH_STIFFNESS_N, NEVER_S,
+};
+pub use offset_stage::INSTANT_REVERSAL_RAD;
+pub(crate) use params::LawGains;
+pub use params::{PrecheckParams, RESIDUAL_SPIN_FILTER_S};
+pub(crate) use reel_loop::ReelLoop;
+
+use crate::stages::measures::EstimatedMeasures;
+use crate::types::Mode;
+use nalgebra::Vector3;
+
+/// [-] position gain of the separation tracker (α of an α–β filter on the pose sensor's
+/// separation): with `β` below, ≈ 1.4 pose periods of response and ≈ 0.01 m/s of rate
+/// noise for 5 cm of position noise at 5 Hz (`docs/precheck.md` §4e)
+const SEPARATION_ALPHA: f32 = 0.2;
+/// [-] rate gain of the separation tracker (β of the α–β filter)
+const SEPARATION_BETA: f32 = 0.02;
+/// [s] a gap between pose samples longer than this starts the separation tracker over
+const SEPARATION_MAX_GAP_S: f32 = 2.0;
+
+/// The separation of the two bodies from the pose sensor, and its rate (an α–β tracker on
+/// the good pose samples): how fast they approach each other, which the winch must take in
+/// on top of the anchor's motion.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Separation {
+    /// [µs] time of the last sample used (None: no sample yet)
+    t_us: Option<u64>,
+    /// [m] tracked separation
+    s_m: f32,
+    /// [m/s] tracked separation rate (negative: approaching)
+    rate_m_s: f32,
+}
+
+impl Separation {
+    /// Take a new pose sample: its time and the separation `|r_B1|` it shows.
+    fn update(&mut self, t_us: u64, separation_m: f32) {
+        if !separation_m.is_finite() {
+            return;
+        }
+        let dt_s = self
+            .t_us
+            .filter(|&t0| t_us > t0)
+            .map(|t0| (t_us - t0) as f32 * 1.0e-6);
+        match dt_s {
+            Some(dt) if dt <= SEPARATION_MAX_GAP_S => {
+                let predicted = self.s_m + self.rate_m_s * dt;
+                let r = separation_m - predicted;
+                self.s_m = predicted + SEPARATION_ALPHA * r;
+                self.rate_m_s += SEPARATION_BETA * r / dt;
+            }
+            // the first sample, a gap, or time going backwards: start over
+            _ => {
+                self.s_m = separation_m;
+                self.rate_m_s = 0.0;
+            }
+        }
+        if !(self.s_m.is_finite() && self.rate_m_s.is_finite()) {
+            *self = Separation::default();
+            return;
+        }
+        self.t_us = Some(t_us);
+    }
+
+    /// [m/s] the speed at which the bodies approach (0 when they separate or nothing is
+    /// known yet).
+    fn approach_m_s(&self) -> f32 {
+        if self.t_us.is_some() {
+            (-self.rate_m_s).max(0.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The pre-check stage: runs [`precheck()`] on the tick the supervisor asks for it, then
+/// refines the residual axial spin while the laws work.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Precheck {
+    params: PrecheckParams,
+    report: PrecheckReport,
+    /// [-] the supervisor asked for the pre-check on a tick that had a pose update: it
+    /// runs on the next tick
+    pending: bool,
+    /// the bodies' separation and its rate, from the pose sensor
+    separation: Separation,
+}
+
+impl Precheck {
+    /// No report yet (`computed` false).
+    #[inline(never)] // start-up code: one copy, not one per caller (firmware flash)
+    pub fn new(params: &PrecheckParams) -> Precheck {
+        Precheck {
+            params: *params,
+            report: PrecheckReport::default(),
+            pending: false,
+            separation: Separation::default(),
+        }
+    }
+
+    /// Back to the state of [`Precheck::new`].
+    pub fn reset(&mut self) {
+        *self = Precheck::new(&self.params);
+    }
+
+    /// The last report.
+    pub fn report(&self) -> &PrecheckReport {
+        &self.report
+    }
+
+    /// [-] the last pre-check, made for the detumble now under way (none is pending),
+    /// found the tether cannot be held taut through it
+    /// ([`PrecheckLimit::tether_cannot_be_held`]): the supervisor keeps it taut instead
+    /// ([`Mode::Taut`]).
+    pub fn refuses_detumble(&self) -> bool {
+        !self.pending && self.report.computed && self.report.limit.tether_cannot_be_held()
+    }
+
+    /// Stage 7 of the tick. `due`: the supervisor hands Check over to Detumble now.
+    /// `pose_tick`: this tick's estimator has already run a pose update (with the inertia
+    /// identification, the tick's heaviest stage); a pre-check due then runs one tick
+    /// later, so the two never share a tick's instruction budget (`docs/firmware.md`).
+    /// Only the report waits: the laws do not read it, and the supervisor reads its
+    /// verdict ([`Precheck::refuses_detumble`]) at the next tick's start.
+    ///
+    /// The spin that stays is reported all along, not only at Check: the estimate made
+    /// there comes from a just-converged filter, so it is refined (low-pass over
+    /// [`RESIDUAL_SPIN_FILTER_S`]) as the estimate improves.
+    pub fn update(
+        &mut self,
+        due: bool,
+        pose_tick: bool,
+        mode: Mode,
+        m: &EstimatedMeasures,
+        tension_n: Option<f32>,
+        pose: Option<(u64, f32)>,
+    ) -> PrecheckReport {
+        if let Some((t_us, separation_m)) = pose {
+            self.separation.update(t_us, separation_m);
+        }
+        let p = &self.params;
+        let run = (due && !pose_tick) || self.pending;
+        self.pending = due && pose_tick && !self.pending;
+        if run {
+            self.report = precheck_approaching(
+                p,
+                m.omega_rel_b2_rad_s,
+                m.e_b2.unwrap_or_else(Vector3::x),
+                p.sustained_tension_n(tension_n),
+                p.budget_s,
+                self.separation.approach_m_s(),
+            );
+        }
+        if matches!(mode, Mode::Detumble | Mode::Stable) && self.report.computed {
+            if let Some(e) = m.e_b2 {
+                let live = residual_axial_spin_rad_s(p, &m.omega_rel_b2_rad_s, &e);
+                let r = &mut self.report.residual_axial_spin_rad_s;
+                *r += (live - *r) * p.residual_filter_weight;
+                if !r.is_finite() {
+                    *r = 0.0;
+                }
+            }
+        }
+        self.report
+    }
+}
