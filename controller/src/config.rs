@@ -168,9 +168,9 @@ pub struct Config {
     /// [m/s] minimum reel-in rate while slack
     pub reel_slack_rate_m_s: f32,
     /// [-] Safe for a slack or broken tether alone takes in the slack the pose sensor
-    /// confirms, instead of parking the drum (`docs/faults.md`). Off in the scenario of
-    /// record: on, it rescues fast tumbles through their slack that the pre-check refuses,
-    /// which puts its grid agreement below target (docs/precheck.md §6).
+    /// confirms, instead of parking the drum (`docs/faults.md`): a thrust outage then
+    /// leaves little slack to snatch taut when the thrust returns. On in the scenario of
+    /// record.
     pub safe_take_up_slack: bool,
     /// [s] longest time spent in Check waiting for the estimator to converge
     pub check_max_s: f32,
@@ -304,7 +304,7 @@ impl Config {
             reel_overload_gain_m_s_n: 5.0e-3,
             reel_slack_tension_n: 4.5,
             reel_slack_rate_m_s: 0.1,
-            safe_take_up_slack: false,
+            safe_take_up_slack: true,
             check_max_s: 15.0,
             stable_enter_omega_perp_rad_s: 0.15 * DEG,
             stable_enter_anchor_angle_rad: 4.0 * DEG,

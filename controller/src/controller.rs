@@ -127,21 +127,24 @@ impl Controller {
         // the verdict of the pre-check made for this detumble (last tick's report)
         self.supervisor
             .set_tether_refused(self.precheck.refuses_detumble());
+        let slack_seen_m = self.slack_seen_by_pose(&sensed);
         let mode = self.supervisor.update(
-            &Health::of(&tick, &sensed, &tracking),
+            &Health::of(&tick, &sensed, &tracking, slack_seen_m > 0.0),
             &EstimateStatus::of(&estimate, &measured),
         );
+        // this tick's new pose sample, as the bodies' separation
+        let pose_sample = sensed
+            .pose
+            .as_ref()
+            .filter(|f| f.is_new)
+            .map(|f| (f.t_us, f.r_b1_m.norm()));
         let precheck = self.precheck.update(
             self.supervisor.precheck_due(),
             estimate.pose_used,
             mode,
             &measured,
             sensed.tension_n,
-            sensed
-                .pose
-                .as_ref()
-                .filter(|f| f.is_new)
-                .map(|f| (f.t_us, f.r_b1_m.norm())),
+            pose_sample,
         );
         let (offset_mode, reel_mode) = law_modes(mode, estimate.converged);
         let offset = self.offset_law.update(
@@ -165,10 +168,11 @@ impl Controller {
                 && self.take_up.enabled()
                 && self.supervisor.faults().tether_only()
             {
-                self.slack_seen_by_pose(&sensed)
+                slack_seen_m
             } else {
                 0.0
             },
+            pose: pose_sample,
         });
         self.monitor
             .commanded(reel.rate_m_s, (offset.u_m, offset.v_m));
@@ -203,6 +207,7 @@ impl Controller {
     /// [`SLACK_CONFIRM_SIGMAS`](crate::params::SLACK_CONFIRM_SIGMAS) σ of the pose position
     /// noise. A load cell that reads low on a
     /// taut tether must not make Safe reel in against it.
+    #[inline(never)] // once per tick (firmware flash)
     fn slack_seen_by_pose(&self, sensed: &Sensed) -> f32 {
         match (&sensed.pose, &sensed.winch) {
             (Some(f), Some(w)) => {

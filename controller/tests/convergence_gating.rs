@@ -238,3 +238,40 @@ fn a_refused_detumble_keeps_the_tether_taut_and_asks_the_pre_check_again() {
     assert_eq!(reel, Mode::Check);
     assert_eq!(offset, tst_controller::OffsetLawMode::Recentre);
 }
+
+/// A tether that reads no tension is slack, not broken, while the pose sees the span
+/// short of the deployed length, however long that lasts; without that sight, 30 s of no
+/// tension is a break (`break_timeout_s`).
+#[test]
+fn no_tension_is_a_break_only_when_the_pose_does_not_see_the_tether_slack() {
+    let c = Config::scenario_of_record();
+    let p = Params::new(&c).unwrap();
+    let dt_s = c.tick_s;
+    let run = |slack_seen_by_pose: bool| {
+        let mut s = Supervisor::new(p.supervisor());
+        let h = Health {
+            tension_n: Some(0.0),
+            slack_seen_by_pose,
+            ..healthy()
+        };
+        let mut first_break_s = None;
+        let mut slack = false;
+        for i in 0..(300.0 / dt_s) as usize {
+            s.update(&h, &estimate(true));
+            slack |= s.faults().slack;
+            if s.faults().tether_break && first_break_s.is_none() {
+                first_break_s = Some(i as f32 * dt_s);
+            }
+        }
+        (slack, first_break_s)
+    };
+    let (slack, broken) = run(true);
+    assert!(slack, "a slack tether is reported slack");
+    assert_eq!(
+        broken, None,
+        "300 s of a slack tether seen by the pose is no break"
+    );
+    let (_, broken) = run(false);
+    let t = broken.expect("no tension and no slack seen: a break");
+    assert!((29.0..=31.0).contains(&t), "break raised at {t} s");
+}

@@ -109,9 +109,17 @@ fn the_supervisor_sees_a_device_fault_only_with_a_fresh_reading_and_needs_a_dire
         },
         ..Sensed::default()
     };
-    let h = Health::of(&Tick::default(), &sensed, &Tracking::default());
+    let h = Health::of(&Tick::default(), &sensed, &Tracking::default(), false);
     assert!(h.winch_fault && !h.offset_fault);
-    assert!(!Health::of(&Tick::default(), &Sensed::default(), &Tracking::default()).winch_fault);
+    assert!(
+        !Health::of(
+            &Tick::default(),
+            &Sensed::default(),
+            &Tracking::default(),
+            false
+        )
+        .winch_fault
+    );
     let m = EstimateStatus::of(&estimate(Vector3::zeros()), &EstimatedMeasures::default());
     assert!(!m.initialised && !m.converged, "no tether direction");
 }
@@ -319,6 +327,63 @@ fn reel_inputs<'a>(mode: Mode, m: &'a EstimatedMeasures, tension: Option<f32>) -
         }),
         stage_velocity_b2_m_s: Vector3::zeros(),
         take_up_slack_m: 0.0,
+        pose: None,
+    }
+}
+
+/// Without the tow (a thrust outage) a slackening tether can only be held by pulling the
+/// bodies together. The tow monitor predicts the separation from what the tension explains
+/// (`(T̄ − T)/m*`); bodies that close beyond that by more than the guard stop the loop's
+/// reel-in, and it reels in again once the closing is explained.
+#[test]
+fn the_reel_stops_reeling_in_while_the_bodies_close_faster_than_the_tension_explains() {
+    let c = Config::scenario_of_record();
+    let p = params();
+    let guard = p.reel().closing_guard_m_s();
+    assert!((guard - 0.1).abs() < 1e-6, "{guard}");
+    let m = measured(Vector3::zeros(), None);
+    let tick_us = (c.tick_s * 1.0e6) as u64;
+    let pose_every = 2; // 5 Hz pose at 10 Hz ticks
+    for mode in [Mode::Check, Mode::Detumble, Mode::Stable, Mode::Taut] {
+        let mut law = ReelLaw::new(p.reel());
+        let (mut t_us, mut sep_m, mut rate_m_s) = (0u64, 50.0f32, 0.0f32);
+        // `accel`: the bodies' relative acceleration the tension does not explain
+        let mut run = |ticks: usize, accel_m_s2: f32, tension_n: f32, stop: bool| {
+            if stop {
+                rate_m_s = 0.0;
+            }
+            let mut out = (0.0, false);
+            for k in 0..ticks {
+                t_us += tick_us;
+                rate_m_s += accel_m_s2 * c.tick_s;
+                sep_m += rate_m_s * c.tick_s;
+                let pose = (k % pose_every == 0).then_some((t_us, sep_m));
+                let cmd = law
+                    .update(&ReelInputs {
+                        pose,
+                        ..reel_inputs(mode, &m, Some(tension_n))
+                    })
+                    .rate_m_s;
+                out = (cmd, law.closing_guard_active());
+            }
+            out
+        };
+        // towing: the tension (below its reference, so the loop reels in) explains the
+        // motion, no guard
+        let (cmd, on) = run(300, 0.0, 10.0, false);
+        assert!(
+            cmd < -0.01 && !on,
+            "{mode:?}: towing, the loop reels in ({cmd} m/s)"
+        );
+        // the thrust gone: the tension's own pull, T/m* (10 N over the reduced mass), is not
+        // explained by the tow: within a few seconds the guard holds the reel-in back
+        let m_star = p.reel().reduced_mass_kg();
+        let (cmd, on) = run(100, -10.0 / m_star, 10.0, false);
+        assert!(on, "{mode:?}: 10 s into the outage, the guard is on");
+        assert!(cmd.abs() < 1e-6, "{mode:?}: held at {cmd} m/s");
+        // the thrust back, the bodies no longer close: released within the forget time
+        let (cmd, on) = run(300, 0.0, 10.0, true);
+        assert!(!on && cmd < -1.0e-3, "{mode:?}: released ({cmd} m/s)");
     }
 }
 

@@ -171,7 +171,6 @@ impl FaultInjector {
             offset_not_homed: self.any(t, FaultKind::OffsetNotHomed).is_some(),
         };
 
-        let specs = self.specs.clone();
         let l = bench.latest_mut();
         // pose
         let new_pose = l.pose.t_us != self.last_pose_t_us;
@@ -222,7 +221,8 @@ impl FaultInjector {
             self.frozen_tension = None;
         }
         // non-finite values
-        for s in specs
+        for s in self
+            .specs
             .iter()
             .filter(|s| s.kind == FaultKind::NonFinite && s.active(t))
         {

@@ -295,7 +295,9 @@ pub fn controller_config(scenario: &Scenario, offset_enabled: bool) -> Config {
     let mut c = Config::scenario_of_record();
     c.tick_s = f.integrator.tick_s as f32;
     c.debris_inertia_b2_kg_m2 = b.debris_inertia_kg_m2.map(|r| f32_3(&r));
-    c.safe_take_up_slack = f.controller.as_ref().is_some_and(|c| c.safe_take_up_slack);
+    if let Some(on) = f.controller.as_ref().and_then(|c| c.safe_take_up_slack) {
+        c.safe_take_up_slack = on;
+    }
     c.debris_mass_kg = b.debris_mass_kg as f32;
     c.tug_mass_kg = b.tug_mass_kg as f32;
     c.thrust_n = b.thrust_n as f32;

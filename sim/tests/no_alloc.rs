@@ -52,6 +52,113 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Faults of every family active inside the counted ticks (5–155 s): sensor rewrites
+/// (outliers, non-finite, bias, stuck, frozen), drive faults, a thrust cut and time-base
+/// faults, some overlapping, so the injector's per-tick paths are all walked.
+const FAULTS: &str = r#"
+[[faults]]
+kind = "pose-outliers"
+start_s = 10.0
+duration_s = 40.0
+fraction = 0.3
+
+[[faults]]
+kind = "non-finite"
+start_s = 20.0
+duration_s = 5.0
+sensor = "tension"
+value = "nan"
+
+[[faults]]
+kind = "tension-bias"
+start_s = 30.0
+duration_s = 20.0
+factor = 1.3
+
+[[faults]]
+kind = "tension-stuck"
+start_s = 60.0
+duration_s = 5.0
+
+[[faults]]
+kind = "tug-attitude-frozen"
+start_s = 70.0
+duration_s = 5.0
+
+[[faults]]
+kind = "pose-dropout"
+start_s = 80.0
+duration_s = 3.0
+
+[[faults]]
+kind = "winch-stall"
+start_s = 90.0
+duration_s = 5.0
+
+[[faults]]
+kind = "offset-stuck"
+start_s = 100.0
+duration_s = 5.0
+axis = 0
+
+[[faults]]
+kind = "thrust-scale"
+start_s = 110.0
+duration_s = 10.0
+factor = 0.0
+
+[[faults]]
+kind = "pose-lag"
+start_s = 125.0
+duration_s = 5.0
+latency_s = 0.5
+
+[[faults]]
+kind = "clock-jump"
+start_s = 135.0
+jump_s = 0.3
+
+[[faults]]
+kind = "write-error"
+start_s = 140.0
+duration_s = 3.0
+device = "winch"
+"#;
+
+#[test]
+fn the_per_tick_step_allocates_nothing_with_faults_scheduled() {
+    for kind in [IntegratorKind::Rk4, IntegratorKind::Adaptive] {
+        let text = tst_testkit::text("detumble.toml") + FAULTS;
+        let mut s = tst_sim::scenario::Scenario::from_toml_str(&text).unwrap();
+        s.file.integrator.kind = kind;
+        assert_eq!(s.file.faults.len(), 12);
+        let mut sim = Simulation::new(
+            &s,
+            RunOptions {
+                seed: 7,
+                policy: Policy::OffsetReel,
+            },
+        )
+        .unwrap();
+        for _ in 0..50 {
+            sim.step().unwrap();
+        }
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        COUNTING.with(|c| c.set(true));
+        let mut ticks = 0;
+        while ticks < 1500 && !sim.finished() {
+            std::hint::black_box(sim.step().unwrap());
+            ticks += 1;
+        }
+        COUNTING.with(|c| c.set(false));
+        let n = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        assert_eq!(
+            n, 0,
+            "{kind:?} with faults: {n} allocations in {ticks} ticks"
+        );
+    }
+}
+
 #[test]
 fn the_per_tick_step_allocates_nothing_after_warm_up() {
     for (name, kind, schedule) in [

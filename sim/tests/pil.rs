@@ -153,7 +153,23 @@ fn firmware_in_the_loop_stabilises_the_scenario_of_record_and_matches_the_host_b
         max <= 20_000.0,
         "Controller::step took up to {max} instructions"
     );
+    // Stack: the painted high-water mark (firmware/src/stack.rs) under its 12 KiB budget,
+    // and below the painted ceiling (a mark at the ceiling would only be a lower bound).
+    assert!(
+        report.stack_used_bytes <= STACK_BUDGET_BYTES,
+        "stack high-water {} B over the {STACK_BUDGET_BYTES} B budget",
+        report.stack_used_bytes
+    );
+    assert!(
+        report.stack_used_bytes < report.stack_painted_bytes,
+        "stack high-water {} B reached the painted ceiling {} B: not a measurement",
+        report.stack_used_bytes,
+        report.stack_painted_bytes
+    );
 }
+
+/// [B] stack budget of docs/firmware.md (the M4F image's 12 KiB).
+const STACK_BUDGET_BYTES: u32 = 12 * 1024;
 
 /// The modes a run went through, each once per stretch.
 fn mode_sequence(rows: &[tst_sim::telemetry::Row]) -> Vec<&'static str> {

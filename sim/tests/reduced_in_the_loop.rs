@@ -63,9 +63,11 @@ fn planar_and_point_point_models_run_in_the_loop_with_the_same_telemetry() {
     );
     for out in [&planar, &pp] {
         assert_eq!(out.rows.len(), 9001);
-        assert!(out.rows.iter().all(|r| r.r1_x.is_finite()
-            && r.tension.is_finite()
-            && r.len == 50.0
-            || r.mode != "hold"));
+        assert!(out
+            .rows
+            .iter()
+            .all(|r| r.r1_x.is_finite() && r.tension.is_finite()));
     }
+    // the hold policy never reels: the tether keeps its 50 m
+    assert!(pp.rows.iter().all(|r| r.len == 50.0));
 }

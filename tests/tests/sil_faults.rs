@@ -458,100 +458,58 @@ fn fastest_reel_in(r: &Report, from_s: f64, to_s: f64) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-#[test]
-fn a_20_s_thrust_cut_is_held_by_the_reel_without_slack_and_a_40_s_cut_is_slack_then_safe() {
-    // 20 s: without thrust the bodies coast and the reel law reels in to hold its tension
-    // reference (m* 400 kg at ~8 N needs 0.02 m/s², 0.4 m/s after 20 s, inside the winch's
-    // 0.5 m/s): the tether never goes below the 2 N slack threshold, no fault, no Safe
-    let s = scenario_with(
-        "detumble.toml",
-        700.0,
-        &fault("thrust-scale", 200.0, Some(20.0), "factor = 0.0"),
-    );
-    let r = run_fault(&s, 200.0);
-    common("thrust cut 20 s", &r);
-    let low = min_tension(&r, 200.0, 220.0);
-    println!(
-        "thrust cut 20 s: lowest tension during the cut {low:.2} N, fastest reel-in {:.3} m/s",
-        fastest_reel_in(&r, 200.0, 220.0)
-    );
-    assert!(low > 2.0, "slack during the cut: {low} N");
-    assert!(r.safe_at_s.is_none(), "Safe at {:?}", r.safe_at_s);
-    assert!(r.flags_seen.is_empty(), "{:?}", r.flags_seen);
-    recovers("thrust cut 20 s", &r, 500.0);
-    // 40 s: the reel reaches its rate limit and the tether relaxes below 2 N; 5 s of slack
-    // make the fault, and Safe on that tick; the re-tightening stays below the working
-    // limit and the loop recovers
-    let s = scenario_with(
-        "detumble.toml",
-        700.0,
-        &fault("thrust-scale", 200.0, Some(40.0), "factor = 0.0"),
-    );
-    let r = run_fault(&s, 200.0);
-    common("thrust cut 40 s", &r);
-    let below = r
-        .rows
+/// [m] closest approach of the two bodies' centres from `from_s` on.
+fn min_separation(r: &Report, from_s: f64) -> f64 {
+    r.rows
         .iter()
-        .find(|x| x.t >= 200.0 && x.tension < 2.0)
-        .map(|x| x.t)
-        .expect("a 40 s cut slackens the tether");
-    let slack = r.raised("slack", 200.0).expect("the cut must raise slack");
-    println!(
-        "thrust cut 40 s: below 2 N at {below:.1} s, slack at {slack:.1} s, fastest reel-in \
-         before that {:.3} m/s",
-        fastest_reel_in(&r, 200.0, below)
-    );
-    assert!(
-        (slack - below - 5.0).abs() < 0.1 + 1e-6,
-        "slack {slack:.1} s after the tension fell below 2 N at {below:.1} s"
-    );
-    assert_eq!(r.safe_at_s, Some(slack), "Safe on the slack fault");
-    assert!(
-        !r.flags_seen.contains(&"safe_latched"),
-        "the tether's own state does not latch"
-    );
-    recovers("thrust cut 40 s", &r, 500.0);
+        .filter(|x| x.t >= from_s)
+        .map(|x| x.separation)
+        .fold(f64::INFINITY, f64::min)
 }
 
-// Found while writing this table: with the drum parked in Safe (the default), the slack of
-// a 60 s cut grows while the bodies drift and the tether snatches taut at 647 N
-// (tension_overload at 308.0 s) when the thrust has returned. With `[controller]
-// safe_take_up_slack = true` Safe takes in the slack the pose sensor confirms; off by
-// default because it moves the pre-check's grid agreement below its target
-// (docs/precheck.md §6, docs/faults.md).
+// Thrust outages with the shipped configuration (issue 20). Without the tow only the
+// tension acts between the bodies: a reel that holds the tension by reeling in pulls them
+// together, faster the longer it lasts (before issue 20: 0.38 m/s after 20 s, a 60 s cut
+// down to 24.5 m and 647 N on re-tightening, a 120 s cut to 5.6 m). The tow monitor
+// (reel law) sees the closing the tension does not explain and lets the tether go slack;
+// Safe takes up the slack the pose sensor sees, so the re-tightening is gentle; and no
+// tension on a tether the pose sees slack is never a break.
 #[test]
-fn a_60_s_thrust_cut_re_tightens_below_the_working_limit_when_safe_takes_up_the_slack() {
-    let s = scenario_with(
-        "detumble.toml",
-        700.0,
-        &format!(
-            "{}\n[controller]\nsafe_take_up_slack = true\n",
-            fault("thrust-scale", 200.0, Some(60.0), "factor = 0.0")
-        ),
-    );
-    let r = run_fault(&s, 200.0);
-    // where the peak is: the reel's length and rate, and how fast the bodies separated
-    // over the second before the tether went taut again
-    if let Some(k) =
-        (1..r.rows.len()).max_by(|&a, &b| r.rows[a].tension.total_cmp(&r.rows[b].tension))
-    {
-        let taut = (0..k).rev().find(|&i| r.rows[i].tension < 2.0).unwrap_or(0);
-        let before = taut.saturating_sub(10);
-        let (p, t0, t1) = (&r.rows[k], &r.rows[before], &r.rows[taut]);
-        println!(
-            "thrust cut 60 s: peak {:.1} N at {:.1} s in {}, reel {:.2} m at {:.3} m/s; \
-             separating at {:.2} m/s before the tether went taut at {:.1} s",
-            p.tension,
-            p.t,
-            p.mode,
-            p.len,
-            p.len_rate,
-            (t1.separation - t0.separation) / (t1.t - t0.t),
-            t1.t
+fn thrust_cuts_of_20_to_300_s_stay_inside_the_working_limit_and_never_bring_the_bodies_together() {
+    for cut_s in [20.0, 40.0, 60.0, 120.0, 300.0] {
+        let s = scenario_with(
+            "detumble.toml",
+            900.0,
+            &fault("thrust-scale", 200.0, Some(cut_s), "factor = 0.0"),
         );
+        let r = run_fault(&s, 200.0);
+        let name = format!("thrust cut {cut_s} s");
+        common(&name, &r);
+        let sep = min_separation(&r, 200.0);
+        println!(
+            "{name}: peak {:.1} N, closest {sep:.1} m, lowest tension during the cut {:.2} N, \
+             fastest reel-in {:.3} m/s",
+            r.peak_tension_n,
+            min_tension(&r, 200.0, 200.0 + cut_s),
+            fastest_reel_in(&r, 200.0, 200.0 + cut_s)
+        );
+        assert!(r.peak_tension_n <= 500.0, "{name}: {} N", r.peak_tension_n);
+        assert!(sep > 10.0, "{name}: the bodies came within {sep:.1} m");
+        assert!(
+            !r.flags_seen.contains(&"tether_break"),
+            "{name}: a slack tether read as broken"
+        );
+        assert!(
+            !r.flags_seen.contains(&"safe_latched"),
+            "{name}: the tether's own state does not latch"
+        );
+        // back to Stable once the thrust is back; after 300 s of free drift the debris is
+        // still being calmed 400 s later (Detumble and Stable in turn, ω⊥ about 0.2 deg/s):
+        // docs/faults.md
+        if cut_s <= 120.0 {
+            assert_eq!(r.final_mode, "stable", "{name}");
+        }
     }
-    common("thrust cut 60 s", &r);
-    recovers("thrust cut 60 s", &r, 600.0);
 }
 
 #[test]

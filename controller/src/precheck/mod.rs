@@ -24,71 +24,9 @@ pub use params::{PrecheckParams, RESIDUAL_SPIN_FILTER_S};
 pub(crate) use reel_loop::ReelLoop;
 
 use crate::stages::measures::EstimatedMeasures;
+use crate::stages::reel_law::SeparationTracker;
 use crate::types::Mode;
 use nalgebra::Vector3;
-
-/// [-] position gain of the separation tracker (α of an α–β filter on the pose sensor's
-/// separation): with `β` below, ≈ 1.4 pose periods of response and ≈ 0.01 m/s of rate
-/// noise for 5 cm of position noise at 5 Hz (`docs/precheck.md` §4e)
-const SEPARATION_ALPHA: f32 = 0.2;
-/// [-] rate gain of the separation tracker (β of the α–β filter)
-const SEPARATION_BETA: f32 = 0.02;
-/// [s] a gap between pose samples longer than this starts the separation tracker over
-const SEPARATION_MAX_GAP_S: f32 = 2.0;
-
-/// The separation of the two bodies from the pose sensor, and its rate (an α–β tracker on
-/// the good pose samples): how fast they approach each other, which the winch must take in
-/// on top of the anchor's motion.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Separation {
-    /// [µs] time of the last sample used (None: no sample yet)
-    t_us: Option<u64>,
-    /// [m] tracked separation
-    s_m: f32,
-    /// [m/s] tracked separation rate (negative: approaching)
-    rate_m_s: f32,
-}
-
-impl Separation {
-    /// Take a new pose sample: its time and the separation `|r_B1|` it shows.
-    fn update(&mut self, t_us: u64, separation_m: f32) {
-        if !separation_m.is_finite() {
-            return;
-        }
-        let dt_s = self
-            .t_us
-            .filter(|&t0| t_us > t0)
-            .map(|t0| (t_us - t0) as f32 * 1.0e-6);
-        match dt_s {
-            Some(dt) if dt <= SEPARATION_MAX_GAP_S => {
-                let predicted = self.s_m + self.rate_m_s * dt;
-                let r = separation_m - predicted;
-                self.s_m = predicted + SEPARATION_ALPHA * r;
-                self.rate_m_s += SEPARATION_BETA * r / dt;
-            }
-            // the first sample, a gap, or time going backwards: start over
-            _ => {
-                self.s_m = separation_m;
-                self.rate_m_s = 0.0;
-            }
-        }
-        if !(self.s_m.is_finite() && self.rate_m_s.is_finite()) {
-            *self = Separation::default();
-            return;
-        }
-        self.t_us = Some(t_us);
-    }
-
-    /// [m/s] the speed at which the bodies approach (0 when they separate or nothing is
-    /// known yet).
-    fn approach_m_s(&self) -> f32 {
-        if self.t_us.is_some() {
-            (-self.rate_m_s).max(0.0)
-        } else {
-            0.0
-        }
-    }
-}
 
 /// The pre-check stage: runs [`precheck()`] on the tick the supervisor asks for it, then
 /// refines the residual axial spin while the laws work.
@@ -100,7 +38,7 @@ pub struct Precheck {
     /// runs on the next tick
     pending: bool,
     /// the bodies' separation and its rate, from the pose sensor
-    separation: Separation,
+    separation: SeparationTracker,
 }
 
 impl Precheck {
@@ -111,7 +49,7 @@ impl Precheck {
             params: *params,
             report: PrecheckReport::default(),
             pending: false,
-            separation: Separation::default(),
+            separation: SeparationTracker::default(),
         }
     }
 
@@ -153,7 +91,7 @@ impl Precheck {
         pose: Option<(u64, f32)>,
     ) -> PrecheckReport {
         if let Some((t_us, separation_m)) = pose {
-            self.separation.update(t_us, separation_m);
+            self.separation.update(t_us, separation_m, 0.0);
         }
         let p = &self.params;
         let run = (due && !pose_tick) || self.pending;

@@ -41,6 +41,28 @@ pub const FLOOR_SHARE_OF_MEAN: f32 = 0.75;
 /// [-] the slack threshold scales down to this share of a weak tow's mean tension (the
 /// guard does not fire on ordinary swings).
 pub const SLACK_SHARE_OF_MEAN: f32 = 0.5;
+/// [m/s] the bodies closing faster than the tension explains, by more than this, mean
+/// the tow no longer holds the tether: the reel stops reeling in against them
+/// (`docs/controller.md` §3, thrust outages).
+pub const CLOSING_GUARD_MIN_M_S: f32 = 0.1;
+/// [1/s] the closing guard never below this many metres per second per metre of pose
+/// position noise (1σ): ≈ 4σ of the tow monitor's noise.
+pub const CLOSING_GUARD_PER_SIGMA_PER_S: f32 = 2.0;
+/// [-] the guard lets go once the unexplained closing is below this share of its threshold.
+pub const CLOSING_GUARD_RELEASE: f32 = 0.5;
+/// [-] position gain of the separation tracker (α of an α–β filter on the pose sensor's
+/// separation): with `β` below, ≈ 1.4 pose periods of response and ≈ 0.01 m/s of rate
+/// noise for 5 cm of position noise at 5 Hz (`docs/precheck.md` §4e)
+const SEPARATION_ALPHA: f32 = 0.2;
+/// [-] rate gain of the separation tracker (β of the α–β filter)
+const SEPARATION_BETA: f32 = 0.02;
+/// [s] a gap between pose samples longer than this starts the separation tracker over
+const SEPARATION_MAX_GAP_S: f32 = 2.0;
+/// [s] the tow monitor forgets its unexplained rate over this time
+const TOW_FORGET_S: f32 = 10.0;
+/// [s] the tow monitor's mean tension (what the thrust holds) follows the load cell over
+/// this time
+const TOW_MEAN_S: f32 = 60.0;
 
 /// The reel law's parameters (and the winch it drives).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,6 +115,9 @@ pub struct ReelParams {
     winch_lag_s: f32,
     /// [-] per-tick change of the feed-forward weight (`tick / FEEDFORWARD_BLEND_S`)
     feedforward_step: f32,
+    /// [m/s] closing speed the tension does not explain above which the reel stops
+    /// reeling in
+    closing_guard_m_s: f32,
 }
 
 impl ReelParams {
@@ -140,7 +165,15 @@ impl ReelParams {
             stop_margin_m: config.winch_stop_margin_m,
             winch_lag_s: config.winch_time_constant_s,
             feedforward_step: config.tick_s / FEEDFORWARD_BLEND_S,
+            closing_guard_m_s: CLOSING_GUARD_MIN_M_S
+                .max(CLOSING_GUARD_PER_SIGMA_PER_S * config.pose_position_sigma_m),
         }
+    }
+
+    /// [m/s] closing speed the tension does not explain above which the reel stops
+    /// reeling in.
+    pub fn closing_guard_m_s(&self) -> f32 {
+        self.closing_guard_m_s
     }
 
     /// [N] steady towing tension `T_n = F m2 / (m1 + m2)`.
@@ -251,6 +284,118 @@ pub struct ReelLaw {
     cmd_m_s: f32,
     /// [-] weight of the estimated-rotation part of the feed-forward, in [0, 1]
     feedforward_weight: f32,
+    /// [-] the bodies close faster than the guard: no reel-in beyond the anchor's motion
+    closing: bool,
+    /// what the tow explains of the bodies' relative motion
+    tow: TowMonitor,
+}
+
+/// The separation of the two bodies from the pose sensor, and its rate: an α–β tracker on
+/// the good pose samples, whose prediction may carry a known change of rate (the pre-check
+/// reads how fast the bodies approach; the tow monitor what the tension explains).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct SeparationTracker {
+    /// [µs] time of the last sample used (None: no sample yet)
+    t_us: Option<u64>,
+    /// [m] tracked separation
+    s_m: f32,
+    /// [m/s] tracked separation rate (negative: approaching)
+    rate_m_s: f32,
+}
+
+impl SeparationTracker {
+    /// Take a new pose sample: its time, the separation `|r_B1|` it shows, and the change
+    /// of rate `dv_m_s` known to have happened since the last one (taken as uniform over the
+    /// interval). Returns the rate correction the sample made and the time since the last
+    /// one (None: the tracker started over, on the first sample, a gap or time going
+    /// backwards).
+    #[inline(never)] // two callers (firmware flash)
+    pub(crate) fn update(
+        &mut self,
+        t_us: u64,
+        separation_m: f32,
+        dv_m_s: f32,
+    ) -> Option<(f32, f32)> {
+        if !separation_m.is_finite() {
+            return None;
+        }
+        let dt_s = self
+            .t_us
+            .filter(|&t0| t_us > t0)
+            .map(|t0| (t_us - t0) as f32 * 1.0e-6);
+        let correction = match dt_s {
+            Some(dt) if dt <= SEPARATION_MAX_GAP_S => {
+                let predicted = self.s_m + (self.rate_m_s + 0.5 * dv_m_s) * dt;
+                let r = separation_m - predicted;
+                let c = SEPARATION_BETA * r / dt;
+                self.s_m = predicted + SEPARATION_ALPHA * r;
+                self.rate_m_s += dv_m_s + c;
+                Some((c, dt))
+            }
+            _ => {
+                self.s_m = separation_m;
+                self.rate_m_s = 0.0;
+                None
+            }
+        };
+        if !(self.s_m.is_finite() && self.rate_m_s.is_finite()) {
+            *self = SeparationTracker::default();
+            return None;
+        }
+        self.t_us = Some(t_us);
+        correction
+    }
+
+    /// [m/s] the speed at which the bodies approach (0 when they separate or nothing is
+    /// known yet).
+    pub(crate) fn approach_m_s(&self) -> f32 {
+        if self.t_us.is_some() {
+            (-self.rate_m_s).max(0.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The bodies' relative motion against what the tension explains: the separation tracked
+/// with the relative acceleration the tension gives, `(T̄ − T)/m*`, in its prediction
+/// (`T̄`, what the thrust holds: the slow mean tension, at most the believed towing
+/// tension `T_n`). The rate corrections the tracker still has to make, forgotten over
+/// [`TOW_FORGET_S`], are the closing the tow does not explain: without thrust the tension
+/// alone pulls the bodies together at `T̄/m*`, and they grow at once.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct TowMonitor {
+    /// the separation, tracked with the tension's acceleration
+    tracker: SeparationTracker,
+    /// [m/s] relative velocity the tension gave since the last pose sample
+    dv_m_s: f32,
+    /// [N] slow mean of the tension (None: no tension yet)
+    mean_n: Option<f32>,
+    /// [m/s] separation rate the tension does not explain (negative: closing)
+    unexplained_m_s: f32,
+}
+
+impl TowMonitor {
+    /// One tick: the tension's acceleration over the tick, and a new pose sample if any.
+    fn update(&mut self, p: &ReelParams, tension_n: Option<f32>, pose: Option<(u64, f32)>) {
+        let dt = p.tick_s;
+        if let Some(t) = tension_n.filter(|t| t.is_finite()) {
+            let t = t.clamp_to(0.0, MAX_LOOP_TENSION_N);
+            let mean = self.mean_n.unwrap_or(t);
+            // the tow holds at most the tension the believed thrust gives: a thrust that
+            // just came down from above it leaves a mean too high for a while
+            let tow_n = mean.min(p.nominal_tension_n);
+            self.dv_m_s += (tow_n - t) / p.reduced_mass_kg * dt;
+            self.mean_n = Some(mean + (t - mean) * dt / (TOW_MEAN_S + dt));
+        }
+        if let Some((t_us, sep_m)) = pose {
+            self.unexplained_m_s = match self.tracker.update(t_us, sep_m, self.dv_m_s) {
+                Some((c, dt_s)) => self.unexplained_m_s * (1.0 - dt_s / TOW_FORGET_S).max(0.0) + c,
+                None => 0.0,
+            };
+            self.dv_m_s = 0.0;
+        }
+    }
 }
 
 /// Internal state of the tension loop.
@@ -318,6 +463,8 @@ pub struct ReelInputs<'a> {
     /// [m] Safe for a slack or broken tether alone: the slack the pose sensor confirms,
     /// to be taken up instead of parking (0: park)
     pub take_up_slack_m: f32,
+    /// new pose sample this tick: its time and the separation `|r_B1|` it shows
+    pub pose: Option<(u64, f32)>,
 }
 
 impl ReelLaw {
@@ -329,6 +476,8 @@ impl ReelLaw {
             state: ReelState::default(),
             cmd_m_s: 0.0,
             feedforward_weight: 0.0,
+            closing: false,
+            tow: TowMonitor::default(),
         }
     }
 
@@ -353,6 +502,7 @@ impl ReelLaw {
     /// loop), Check runs the tension loop without modulation, Detumble and Stable with it.
     pub fn update(&mut self, i: &ReelInputs<'_>) -> ReelCommand {
         let m = i.measured;
+        self.tow.update(&self.params, i.tension_n, i.pose);
         let active = matches!(i.mode, Mode::Detumble | Mode::Stable);
         let modulation_n = match (active, m.e_b2, i.tension_n) {
             (true, Some(e), Some(_)) => self.modulation_n(&m.omega_rel_b2_rad_s, &i.p2_b2_m, &e),
@@ -385,11 +535,11 @@ impl ReelLaw {
                 self.restart_loop();
                 (self.safe_rate(i.tension_n), ReelTerms::default())
             }
-            Mode::Check | Mode::Taut => {
-                self.desired_rate(i.tension_n, i.winch, 0.0, feedforward_m_s)
-            }
-            Mode::Detumble | Mode::Stable => {
-                self.desired_rate(i.tension_n, i.winch, modulation_n, feedforward_m_s)
+            Mode::Check | Mode::Taut | Mode::Detumble | Mode::Stable => {
+                // (the modulation is 0 outside Detumble and Stable)
+                let (rate, terms) =
+                    self.desired_rate(i.tension_n, i.winch, modulation_n, feedforward_m_s);
+                (self.closing_guard(rate, feedforward_m_s), terms)
             }
         };
         let stop = |f: fn(&WinchState) -> bool| i.winch.as_ref().is_some_and(f);
@@ -425,6 +575,37 @@ impl ReelLaw {
         }
     }
 
+    /// [m/s] the loop's rate, with no reel-in beyond the anchor's own motion while the
+    /// bodies close faster than the guard: only the tow holds the tether taut, and without
+    /// it (a thrust outage) holding the tension by reeling in pulls the bodies together,
+    /// faster the longer it lasts (0.38 m/s after 20 s; `docs/faults.md`). The tether is let
+    /// go slack instead, and Safe takes up the slack the pose sensor sees.
+    fn closing_guard(&mut self, rate_m_s: f32, feedforward_m_s: f32) -> f32 {
+        let guard = self.params.closing_guard_m_s;
+        let closing_m_s = -self.tow.unexplained_m_s;
+        self.closing = if self.closing {
+            closing_m_s > CLOSING_GUARD_RELEASE * guard
+        } else {
+            closing_m_s > guard
+        };
+        if self.closing && feedforward_m_s.is_finite() {
+            rate_m_s.max(feedforward_m_s.min(0.0))
+        } else {
+            rate_m_s
+        }
+    }
+
+    /// [-] the closing guard holds the reel-in back this tick.
+    pub fn closing_guard_active(&self) -> bool {
+        self.closing
+    }
+
+    /// [m/s] closing speed of the bodies the tension does not explain (negative: they
+    /// separate faster than it explains).
+    pub fn unexplained_closing_m_s(&self) -> f32 {
+        -self.tow.unexplained_m_s
+    }
+
     fn restart_loop(&mut self) {
         self.state = ReelState::default();
     }
@@ -457,6 +638,7 @@ impl ReelLaw {
     /// is the predicted span rate of the anchor (the offset stage's own motion, the
     /// estimated rotation blended in): the reel follows it at once instead of waiting for
     /// the observer to see it.
+    #[inline(never)] // one copy (firmware flash)
     pub fn desired_rate(
         &mut self,
         tension_n: Option<f32>,

@@ -206,12 +206,21 @@ pub struct Health {
     pub winch_off_track: bool,
     /// [-] the offset position departs from its model beyond the threshold this tick
     pub offset_off_track: bool,
+    /// [-] the pose sensor sees the span from the tug's exit to the debris anchor shorter
+    /// than the deployed length (beyond its noise): a tether that reads no tension is
+    /// slack, not broken
+    pub slack_seen_by_pose: bool,
 }
 
 impl Health {
     /// The health the time base, the sensor gate and the tracking monitor report.
     #[inline]
-    pub fn of(tick: &Tick, sensed: &Sensed, tracking: &Tracking) -> Health {
+    pub fn of(
+        tick: &Tick,
+        sensed: &Sensed,
+        tracking: &Tracking,
+        slack_seen_by_pose: bool,
+    ) -> Health {
         let a = &sensed.ages;
         Health {
             clock_backwards: tick.clock_backwards,
@@ -233,6 +242,7 @@ impl Health {
             offset_not_homed: sensed.offset.not_homed,
             winch_off_track: tracking.winch_off,
             offset_off_track: tracking.offset_off,
+            slack_seen_by_pose,
         }
     }
 }
@@ -456,8 +466,14 @@ impl Supervisor {
             (Some(x), None) => Some(x),
             (None, avg) => avg,
         };
+        // no tension on a tether the pose sees slack is slack, however long it lasts: a
+        // break is no tension with the span not seen short of the deployed length
         let low = matches!(self.tension_avg_n, Some(x) if x < c.break_tension_n);
-        t.break_s = timer(t.break_s, tension_ok.is_some() && low, dt);
+        t.break_s = timer(
+            t.break_s,
+            tension_ok.is_some() && low && !h.slack_seen_by_pose,
+            dt,
+        );
         (
             t.overload_s >= c.overload_timeout_s,
             t.slack_s >= c.slack_timeout_s,

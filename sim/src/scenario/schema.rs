@@ -100,10 +100,10 @@ pub struct ControllerSection {
     /// `sensors.tug_attitude.attitude_noise_deg`)
     #[serde(default)]
     pub tug_attitude_noise_deg: Option<f64>,
-    /// [-] Safe takes in the slack of a slack or broken tether alone (default false;
-    /// `Config::safe_take_up_slack`)
+    /// [-] Safe takes in the slack of a slack or broken tether alone (default true;
+    /// `Config::safe_take_up_slack`; false parks the drum in Safe, as before issue 20)
     #[serde(default)]
-    pub safe_take_up_slack: bool,
+    pub safe_take_up_slack: Option<bool>,
 }
 
 /// The dynamics model.
