@@ -141,9 +141,6 @@ pub struct BoardConfig {
     pub stage: OffsetStageConfig,
     /// [µs] period of the load cell's polls between ticks; at most the conversion period
     pub load_cell_poll_us: u32,
-    /// [µs] a partial sensor frame whose last byte is older than this is dropped (the
-    /// sender pauses at least this long between frames)
-    pub rx_gap_us: u32,
     /// [-] start homing the offset stage at start-up (else it stays unhomed, refusing
     /// commands, until [`Board::start_homing`])
     pub home_at_start: bool,
@@ -168,9 +165,6 @@ impl BoardConfig {
                 "load_cell_poll_us",
                 "must be 1..= the conversion period (poll at least at the data rate)",
             ));
-        }
-        if self.rx_gap_us == 0 {
-            return Err(FieldError::new("rx_gap_us", "must be >= 1"));
         }
         Ok(())
     }
@@ -371,7 +365,7 @@ impl<H: Hardware> Board<H> {
             runner: Runner::new(devices, controller),
             clock: hw.clock,
             tx: FrameTx::new(hw.telemetry_tx),
-            rx: FrameRx::new(hw.sensor_rx, config.rx_gap_us),
+            rx: FrameRx::new(hw.sensor_rx),
             tick_s,
             load_cell_poll_us: u64::from(config.load_cell_poll_us),
             next_load_cell_us: 0,
@@ -415,6 +409,8 @@ impl<H: Hardware> Board<H> {
             load_cell_error: self.load_cell_error.take(),
             rx_frames: self.rx.frames_count(),
             rx_rejected: self.rx.rejected_count(),
+            rx_rejects: self.rx.rejects(),
+            rx_missed: self.rx.missed_count(),
             tx_dropped: self.tx.dropped_count(),
             last_tick_us: self.last_tick_us,
         };
@@ -436,6 +432,11 @@ impl<H: Hardware> Board<H> {
         self.service_link(now_us);
         self.service_stage(now_us);
         self.service_load_cell(now_us);
+    }
+
+    /// [-] sequence number of the last telemetry frame started (0: none yet).
+    pub fn telemetry_seq(&self) -> u16 {
+        self.tx.seq()
     }
 
     /// The links at board time `now_us` [µs]: pending telemetry bytes to the UART, then up

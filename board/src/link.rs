@@ -1,32 +1,37 @@
-//! The board's two serial links, in `tst-link` frames (a two-byte little-endian payload
-//! length, then the payload in `tst-link`'s fixed-width serde encoding).
+//! The board's two serial links, in `tst-link`'s **checked frames** (marker, sequence
+//! number, length, payload in `tst-link`'s fixed-width serde encoding, CRC-16: the format
+//! of `link/src/checked.rs`, the same as the PIL link's).
 //!
-//! - **Telemetry, board → ground** ([`FrameTx`]): one [`BoardTelemetry`] frame per tick.
+//! - **Telemetry, board → ground** ([`FrameTx`]): one [`BoardTelemetry`] frame per tick,
+//!   numbered from 1.
 //! - **Sensors, tug → board** ([`FrameRx`]): [`SensorMsg`] frames carrying the samples of
 //!   the sensors the board does not have (tug attitude, relative pose, tether direction).
 //!
 //! Both are serviced without waiting: [`FrameTx::pump`] hands the UART as many bytes as it
 //! takes right now and [`FrameRx::poll`] takes the bytes it has, so a frame goes out or
-//! comes in over many service passes. Neither link has a resynchronisation marker (the
-//! frames are `tst-link`'s, made for a lossless pipe); the receiver recovers from a lost
-//! or corrupted byte at the next pause in the byte stream: a partial frame whose last
-//! byte is older than `gap_us` is dropped, and the next byte starts a frame. The sender
-//! therefore pauses at least `gap_us` between frames (a frame's own bytes are sent back to
-//! back).
+//! comes in over many service passes. The receiver is `tst-link`'s [`CheckedReceiver`]:
+//! a flipped, dropped or inserted byte costs the frame it hit (counted per reason in
+//! [`Rejects`]) and never the good frame behind it; nothing that fails its CRC reaches
+//! the controller. A link that delivers nothing good leaves the samples to age, which the
+//! supervisor sees as a sensor timeout.
 
 use embedded_hal_nb::nb;
 use embedded_hal_nb::serial::{self, Read, Write};
 use serde::{Deserialize, Serialize};
 use tst_controller::Outputs;
 use tst_hal::{ErrorKind, RelativePoseSample, TetherDirectionSample, TugAttitudeSample};
-use tst_link::{DecodeError, EncodeError, HEADER_BYTES};
+use tst_link::{CheckedReceiver, DecodeError, EncodeError, Rejects};
 
 use crate::stage::StageState;
 
-/// [B] transmit buffer: the largest [`BoardTelemetry`] frame is 348 B (`tests/link.rs` checks it fits).
+/// [B] transmit buffer: the largest [`BoardTelemetry`] frame is 378 B (`tests/link.rs`
+/// checks it fits).
 pub const TX_BYTES: usize = 512;
-/// [B] receive buffer: the largest [`SensorMsg`] frame is 56 B.
-pub const RX_BYTES: usize = 128;
+/// [B] receive buffer (the checked receiver's): the largest [`SensorMsg`] frame is 62 B.
+pub const RX_BYTES: usize = tst_link::RX_BUFFER_BYTES;
+/// [-] read bursts whose arrival time the receiver remembers (a frame is stamped at the
+/// burst that brought its marker).
+pub const ARRIVALS: usize = 16;
 /// [-] bytes [`FrameRx::poll`] takes in one call at most, so that a flood cannot hold the
 /// service loop.
 pub const RX_BYTES_PER_POLL: usize = 64;
@@ -56,9 +61,14 @@ pub struct BoardTelemetry {
     pub load_cell_error: Option<ErrorKind>,
     /// [-] sensor frames accepted since start-up
     pub rx_frames: u32,
-    /// [-] sensor frames refused since start-up (bad length or payload, UART error, cut
-    /// by a pause)
+    /// [-] sensor frames refused since start-up, every reason together (the reasons in
+    /// `rx_rejects`, plus UART errors)
     pub rx_rejected: u32,
+    /// [-] sensor frames refused since start-up, per reason
+    pub rx_rejects: Rejects,
+    /// [-] sensor frames missing since start-up, by the gaps in their sequence numbers
+    /// (exact, whatever the noise made of them)
+    pub rx_missed: u32,
     /// [-] telemetry frames not sent since start-up (the previous one was still going out,
     /// or the UART failed)
     pub tx_dropped: u32,
@@ -136,6 +146,8 @@ pub struct FrameTx<TX> {
     len: usize,
     sent: usize,
     dropped: u32,
+    /// sequence number of the last frame started
+    seq: u16,
 }
 
 impl<TX: Write<u8>> FrameTx<TX> {
@@ -147,6 +159,7 @@ impl<TX: Write<u8>> FrameTx<TX> {
             len: 0,
             sent: 0,
             dropped: 0,
+            seq: 0,
         }
     }
 
@@ -160,6 +173,11 @@ impl<TX: Write<u8>> FrameTx<TX> {
         self.dropped
     }
 
+    /// [-] sequence number of the last frame started (0: none yet).
+    pub fn seq(&self) -> u16 {
+        self.seq
+    }
+
     /// Encode `msg` as the next frame and start sending it; refused while the previous one
     /// is still going out (the new frame is dropped: the freshest telemetry is the next
     /// tick's, not a queue of old ones).
@@ -168,7 +186,9 @@ impl<TX: Write<u8>> FrameTx<TX> {
             self.dropped = self.dropped.saturating_add(1);
             return Err(TxError::Busy);
         }
-        match tst_link::encode_frame(msg, &mut self.buf) {
+        // one number per frame offered, sent or not: the ground sees what it missed
+        self.seq = self.seq.wrapping_add(1);
+        match tst_link::encode_checked_frame(msg, self.seq, &mut self.buf) {
             Ok(frame) => {
                 self.len = frame.len();
                 self.sent = 0;
@@ -203,17 +223,13 @@ impl<TX: Write<u8>> FrameTx<TX> {
     }
 }
 
-/// Why a sensor frame was refused.
+/// Why a sensor frame was refused (the rest of the refusals are counted in [`Rejects`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RxError {
-    /// The header announced a payload of zero bytes or more than the buffer holds.
-    Length(usize),
-    /// The payload did not decode as a [`SensorMsg`].
+    /// A good, new frame whose payload did not decode as a [`SensorMsg`].
     Decode(DecodeError),
     /// The UART reported an error (overrun, framing, noise, parity).
     Uart(serial::ErrorKind),
-    /// The sender paused inside a frame for longer than `gap_us`.
-    Cut,
 }
 
 /// One sensor frame received.
@@ -221,39 +237,36 @@ pub enum RxError {
 pub struct Received {
     /// [-] the message, its sample stamped on the board's time base
     pub msg: SensorMsg,
-    /// [µs] board time at which the frame's first byte was seen
+    /// [µs] board time at which the frame's first byte (its marker) was read
     pub start_us: u64,
 }
 
-/// The sensor-frame receiver: takes the bytes the UART has, one frame at a time.
+/// The sensor-frame receiver: takes the bytes the UART has into a [`CheckedReceiver`],
+/// and notes when each burst of them came, to stamp a frame at its marker's arrival.
 #[derive(Debug)]
 pub struct FrameRx<RX> {
     rx: RX,
-    buf: [u8; RX_BYTES],
-    have: usize,
-    start_us: u64,
-    last_byte_us: u64,
-    gap_us: u64,
-    /// [-] the frame boundary was lost: bytes are dropped until the next pause
-    discarding: bool,
+    receiver: CheckedReceiver,
+    /// (stream index of a burst's first byte, board time it was read) [B, µs], a ring
+    arrivals: [(u32, u64); ARRIVALS],
+    next_arrival: usize,
     frames: u32,
-    rejected: u32,
+    uart_errors: u32,
+    /// frames missing by their sequence numbers
+    missed: u32,
 }
 
 impl<RX: Read<u8>> FrameRx<RX> {
-    /// A receiver on `rx`; a partial frame whose last byte is older than `gap_us` [µs] is
-    /// dropped.
-    pub fn new(rx: RX, gap_us: u32) -> Self {
+    /// A receiver on `rx`.
+    pub fn new(rx: RX) -> Self {
         Self {
             rx,
-            buf: [0; RX_BYTES],
-            have: 0,
-            start_us: 0,
-            last_byte_us: 0,
-            gap_us: u64::from(gap_us),
-            discarding: false,
+            receiver: CheckedReceiver::new(),
+            arrivals: [(0, 0); ARRIVALS],
+            next_arrival: 0,
             frames: 0,
-            rejected: 0,
+            uart_errors: 0,
+            missed: 0,
         }
     }
 
@@ -262,88 +275,120 @@ impl<RX: Read<u8>> FrameRx<RX> {
         self.frames
     }
 
-    /// [-] frames refused since start-up.
+    /// [-] frames refused since start-up, every reason together (UART errors included).
     pub fn rejected_count(&self) -> u32 {
-        self.rejected
+        let total = self.receiver.rejects().total() + u64::from(self.uart_errors);
+        u32::try_from(total).unwrap_or(u32::MAX)
+    }
+
+    /// [-] frames missing since start-up: the gaps in the sequence numbers of the frames
+    /// accepted (the sender numbers its frames from 1).
+    pub fn missed_count(&self) -> u32 {
+        self.missed
+    }
+
+    /// [-] frames refused since start-up, per reason (UART errors not included).
+    pub fn rejects(&self) -> Rejects {
+        self.receiver.rejects()
     }
 
     /// Take the bytes the UART has (at most [`RX_BYTES_PER_POLL`]) at board time `now_us`
-    /// [µs]; a complete frame, decoded and stamped, or why one was refused. Never waits;
-    /// call it again for the next frame.
-    ///
-    /// After a refusal that loses the frame boundary (a bad length, a UART error) the bytes
-    /// are discarded until the next pause of `gap_us`; a payload that does not decode had
-    /// its boundary right and the next byte starts a frame.
+    /// [µs], a byte at a time, until a good frame is complete; that frame, decoded and
+    /// stamped, or why one was refused. Never waits; call it again for the next frame (a
+    /// frame already held is handed out before another byte is read). Frames that fail
+    /// their checks are counted ([`FrameRx::rejects`]) and skipped: the next good frame is
+    /// found behind them.
     pub fn poll(&mut self, now_us: u64) -> Result<Option<Received>, RxError> {
-        let paused = now_us.saturating_sub(self.last_byte_us) > self.gap_us;
-        if paused {
-            self.discarding = false;
-            if self.have > 0 {
-                return Err(self.reject(RxError::Cut, false));
-            }
+        if let Some(received) = self.take()? {
+            return Ok(Some(received));
         }
+        let mut burst = false;
         for _ in 0..RX_BYTES_PER_POLL {
             let byte = match self.rx.read() {
                 Ok(byte) => byte,
                 Err(nb::Error::WouldBlock) => return Ok(None),
                 Err(nb::Error::Other(e)) => {
-                    self.last_byte_us = now_us;
-                    return Err(self.reject(RxError::Uart(serial::Error::kind(&e)), true));
+                    self.uart_errors = self.uart_errors.saturating_add(1);
+                    return Err(RxError::Uart(serial::Error::kind(&e)));
                 }
             };
-            self.last_byte_us = now_us;
-            if self.discarding {
-                continue;
+            let index = self.receiver.stream_end();
+            if let Some(slot) = self.receiver.space().first_mut() {
+                *slot = byte;
+                self.receiver.filled(1);
             }
-            if self.have == 0 {
-                self.start_us = now_us;
-            }
-            let Some(slot) = self.buf.get_mut(self.have) else {
-                return Err(self.reject(RxError::Length(self.have), true));
-            };
-            *slot = byte;
-            self.have += 1;
-            let [h0, h1, ..] = self.buf;
-            if self.have < HEADER_BYTES {
-                continue;
-            }
-            let len = tst_link::payload_len([h0, h1]);
-            if len == 0 || HEADER_BYTES + len > RX_BYTES {
-                return Err(self.reject(RxError::Length(len), true));
-            }
-            if self.have < HEADER_BYTES + len {
-                continue;
-            }
-            self.have = 0;
-            let start_us = self.start_us;
-            let decoded = match self.buf.get(HEADER_BYTES..HEADER_BYTES + len) {
-                Some(payload) => tst_link::decode::<SensorMsg>(payload),
-                None => return Err(self.reject(RxError::Length(len), true)),
-            };
-            return match decoded {
-                Ok(msg) => {
-                    self.frames = self.frames.saturating_add(1);
-                    Ok(Some(Received {
-                        msg: msg.stamped(start_us),
-                        start_us,
-                    }))
+            if !burst {
+                if let Some(slot) = self.arrivals.get_mut(self.next_arrival) {
+                    *slot = (index, now_us);
                 }
-                Err(e) => Err(self.reject(RxError::Decode(e), false)),
-            };
+                self.next_arrival = (self.next_arrival + 1) % ARRIVALS;
+                burst = true;
+            }
+            if let Some(received) = self.take()? {
+                return Ok(Some(received));
+            }
         }
         Ok(None)
+    }
+
+    /// The next good frame the receiver holds, decoded and stamped.
+    fn take(&mut self) -> Result<Option<Received>, RxError> {
+        let before = self.receiver.last_seq();
+        let decoded = self
+            .receiver
+            .next_payload()
+            .map(tst_link::decode::<SensorMsg>);
+        if decoded.is_some() {
+            // a new frame (good CRC, newer number): the numbers it skipped are lost frames
+            let gap = self
+                .receiver
+                .last_seq()
+                .wrapping_sub(before)
+                .wrapping_sub(1);
+            self.missed = self.missed.saturating_add(u32::from(gap));
+        }
+        match decoded {
+            Some(Ok(msg)) => {
+                self.frames = self.frames.saturating_add(1);
+                let start_us = self.arrival_of(self.receiver.last_frame_start());
+                Ok(Some(Received {
+                    msg: msg.stamped(start_us),
+                    start_us,
+                }))
+            }
+            Some(Err(e)) => {
+                self.receiver.malformed();
+                Err(RxError::Decode(e))
+            }
+            None => Ok(None),
+        }
+    }
+
+    /// [µs] board time the stream byte `index` was read: that of the latest burst that
+    /// began at or before it (the oldest remembered, if it is older than all of them).
+    fn arrival_of(&self, index: u32) -> u64 {
+        let mut best: Option<(u32, u64)> = None;
+        let mut oldest: Option<(u32, u64)> = None;
+        for &(first, t_us) in &self.arrivals {
+            // how far back the burst began, in the wrapping stream index
+            let back = index.wrapping_sub(first);
+            if back < u32::MAX / 2 && best.is_none_or(|(b, _)| back < b) {
+                best = Some((back, t_us));
+            }
+            if oldest.is_none_or(|(_, t)| t_us < t) {
+                oldest = Some((back, t_us));
+            }
+        }
+        best.or(oldest).map_or(0, |(_, t)| t)
+    }
+
+    /// The UART, borrowed (a test line's bursts).
+    pub fn uart_mut(&mut self) -> &mut RX {
+        &mut self.rx
     }
 
     /// Give the UART back.
     pub fn destroy(self) -> RX {
         self.rx
-    }
-
-    /// Count a refused frame; `lost_boundary`: discard bytes until the next pause.
-    fn reject(&mut self, error: RxError, lost_boundary: bool) -> RxError {
-        self.have = 0;
-        self.discarding = lost_boundary;
-        self.rejected = self.rejected.saturating_add(1);
-        error
     }
 }

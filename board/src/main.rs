@@ -175,7 +175,6 @@ fn board_config(tick_s: f32) -> BoardConfig {
             limit_active_high: true,
         },
         load_cell_poll_us: 5_000,
-        rx_gap_us: 2_000,
         home_at_start: true,
     }
 }

@@ -9,7 +9,8 @@
 //!
 //! Host → target frames are `tst-link`'s checked frames (marker, sequence number, CRC):
 //! [`CheckedReceiver`] finds them in whatever the host sent, rejects and counts bad input,
-//! and resynchronises on the next good frame. Target → host frames are plain.
+//! and resynchronises on the next good frame. Target → host frames are checked frames
+//! too, numbered from 1: the host bridge reads them with the same receiver.
 
 use cortex_m_semihosting::{nr, syscall};
 use tst_link::{CheckedReceiver, HostMsg, TargetMsg};
@@ -34,6 +35,8 @@ pub enum LinkError {
 pub struct Link {
     rx_fd: usize,
     tx_fd: usize,
+    /// sequence number of the last frame sent
+    seq: u16,
 }
 
 fn open(path: &[u8], mode: usize) -> Option<usize> {
@@ -54,7 +57,11 @@ impl Link {
     pub fn open() -> Option<Link> {
         let rx_fd = open(IN_PATH, nr::open::R_BINARY)?;
         let tx_fd = open(OUT_PATH, nr::open::W_TRUNC_BINARY)?;
-        Some(Link { rx_fd, tx_fd })
+        Some(Link {
+            rx_fd,
+            tx_fd,
+            seq: 0,
+        })
     }
 
     /// Receive the next new good message, blocking until it has arrived; what `rx`
@@ -81,9 +88,11 @@ impl Link {
         }
     }
 
-    /// Encode `msg` into `buf` and send it as one frame.
+    /// Encode `msg` into `buf` and send it as the next checked frame.
     pub fn send(&mut self, msg: &TargetMsg<'_>, buf: &mut [u8]) -> Result<(), LinkError> {
-        let mut rest = tst_link::encode_frame(msg, buf).map_err(|_| LinkError::Encode)?;
+        self.seq = self.seq.wrapping_add(1);
+        let mut rest =
+            tst_link::encode_checked_frame(msg, self.seq, buf).map_err(|_| LinkError::Encode)?;
         while !rest.is_empty() {
             // SAFETY: the host only reads `rest.len()` bytes from `rest`.
             let not_written = unsafe { syscall!(WRITE, self.tx_fd, rest.as_ptr(), rest.len()) };

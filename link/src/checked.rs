@@ -205,6 +205,11 @@ pub struct CheckedReceiver {
     pending: Option<usize>,
     last_seq: u16,
     rejects: Rejects,
+    /// [B] stream bytes moved out of the buffer (wrapping): `buf[i]` is stream byte
+    /// `shifted + i`
+    shifted: u32,
+    /// [B] stream index of the marker of the last frame handed out (wrapping)
+    last_start: u32,
 }
 
 impl Default for CheckedReceiver {
@@ -224,6 +229,8 @@ impl CheckedReceiver {
             skipped: false,
             pending: None,
             last_seq: 0,
+            shifted: 0,
+            last_start: 0,
             rejects: Rejects {
                 garbage: 0,
                 bad_crc: 0,
@@ -240,6 +247,24 @@ impl CheckedReceiver {
         self.rejects
     }
 
+    /// [B] stream index (bytes handed to [`filled`](Self::filled) before it, counted from
+    /// 0 and wrapping at 2³²) of the marker of the last frame handed out: a receiver that
+    /// notes when each byte arrived knows when that frame began.
+    pub fn last_frame_start(&self) -> u32 {
+        self.last_start
+    }
+
+    /// [-] sequence number of the last frame handed out (0: none yet).
+    pub fn last_seq(&self) -> u16 {
+        self.last_seq
+    }
+
+    /// [B] stream index the next byte handed to [`filled`](Self::filled) will have
+    /// (wrapping at 2³²).
+    pub fn stream_end(&self) -> u32 {
+        self.shifted.wrapping_add(self.end as u32)
+    }
+
     /// Where the link writes the next bytes it receives (never empty); tell
     /// [`filled`](Self::filled) how many it wrote. Drops the bytes already dealt with.
     #[inline(never)]
@@ -249,6 +274,7 @@ impl CheckedReceiver {
             self.skipped = true;
         }
         shift_down(&mut self.buf, drop, self.end);
+        self.shifted = self.shifted.wrapping_add(drop as u32);
         self.end -= drop;
         self.pos = 0;
         self.claimed = self.claimed.saturating_sub(drop);
@@ -257,6 +283,7 @@ impl CheckedReceiver {
         // buffer holds a complete one and `poll` has moved past it; only a buffer
         // full of a (never accepted) candidate is dropped here.
         if self.end == RX_BUFFER_BYTES {
+            self.shifted = self.shifted.wrapping_add(RX_BUFFER_BYTES as u32);
             self.end = 0;
             self.skipped = true;
         }
@@ -384,6 +411,7 @@ impl CheckedReceiver {
                     self.pos = end;
                     if seq.wrapping_sub(self.last_seq) as i16 > 0 {
                         self.last_seq = seq;
+                        self.last_start = self.shifted.wrapping_add(q as u32);
                         return Some((q + CHECKED_HEADER_BYTES, end - CRC_BYTES));
                     }
                     bump(&mut self.rejects.replayed);

@@ -243,3 +243,35 @@ fn a_tick_frame_is_196_bytes_and_a_config_fits_the_receiver() {
     assert_eq!(frame(&tick(1), 2).len(), 196);
     assert!(config.len() <= MAX_CHECKED_PAYLOAD + tst_link::CHECKED_OVERHEAD);
 }
+
+/// The stream positions a receiver that notes arrival times relies on: after any number of
+/// shifts of the buffer, `last_frame_start` is the index of the marker of the frame just
+/// handed out, `stream_end` the count of bytes handed in, and `last_seq` its number.
+#[test]
+fn the_stream_index_of_each_frame_handed_out_is_its_markers() {
+    let mut stream = Vec::new();
+    let mut starts = Vec::new();
+    for k in 1..=200u16 {
+        // garbage of varying length between the frames (no marker byte in it)
+        stream.extend(garbage(usize::from(k % 7), k as u8));
+        starts.push(stream.len() as u32);
+        stream.extend(frame(&tick(u64::from(k)), k));
+    }
+    let mut rx = CheckedReceiver::new();
+    let mut got = Vec::new();
+    for piece in stream.chunks(37) {
+        let space = rx.space();
+        space[..piece.len()].copy_from_slice(piece);
+        rx.filled(piece.len());
+        while let Some(m) = rx.poll::<HostMsg>() {
+            got.push((m, rx.last_frame_start(), rx.last_seq()));
+        }
+    }
+    assert_eq!(rx.stream_end(), stream.len() as u32);
+    assert_eq!(got.len(), 200);
+    for (k, (m, start, seq)) in got.into_iter().enumerate() {
+        assert_eq!(m, tick(k as u64 + 1));
+        assert_eq!(start, starts[k], "frame {}", k + 1);
+        assert_eq!(seq, k as u16 + 1);
+    }
+}

@@ -342,7 +342,6 @@ pub fn board_config() -> BoardConfig {
             limit_active_high: true,
         },
         load_cell_poll_us: 5_000,
-        rx_gap_us: 2_000,
         home_at_start: true,
     }
 }
@@ -371,6 +370,8 @@ where
     pub tx: SerialMock<u8>,
     pub tx_block: Rc<Cell<bool>>,
     pub rx: RxMock,
+    /// sequence number of the last sensor frame sent to the board
+    pub sensor_seq: u16,
 }
 
 fn pin(
@@ -472,6 +473,7 @@ where
             tx,
             tx_block,
             rx,
+            sensor_seq: 0,
         }
     }
 
@@ -547,7 +549,8 @@ where
         let mut bytes = Vec::new();
         for m in msgs {
             let mut buf = [0u8; 128];
-            match tst_link::encode_frame(m, &mut buf) {
+            self.sensor_seq = self.sensor_seq.wrapping_add(1);
+            match tst_link::encode_checked_frame(m, self.sensor_seq, &mut buf) {
                 Ok(f) => bytes.extend_from_slice(f),
                 Err(e) => panic!("sensor frame did not encode: {e}"),
             }
@@ -570,7 +573,8 @@ where
         let sent = *self.board.tick();
         assert!(self.board.tx_busy(), "the frame waits for the busy UART");
         let mut buf = [0u8; 512];
-        let frame = match tst_link::encode_frame(&sent, &mut buf) {
+        let seq = self.board.telemetry_seq();
+        let frame = match tst_link::encode_checked_frame(&sent, seq, &mut buf) {
             Ok(f) => f.to_vec(),
             Err(e) => panic!("telemetry frame did not encode: {e}"),
         };
@@ -582,9 +586,11 @@ where
         self.tx.done();
         self.rx.done();
         assert!(!self.board.tx_busy());
-        let n = tst_link::payload_len([frame[0], frame[1]]);
-        assert_eq!(frame.len(), 2 + n);
-        match tst_link::decode::<BoardTelemetry>(&frame[2..]) {
+        // a checked frame: marker, sequence number, length, payload, CRC
+        assert_eq!(frame[..2], tst_link::SYNC);
+        let n = tst_link::payload_len([frame[4], frame[5]]);
+        assert_eq!(frame.len(), tst_link::CHECKED_OVERHEAD + n);
+        match tst_link::decode::<BoardTelemetry>(&frame[6..6 + n]) {
             Ok(t) => t,
             Err(e) => panic!("telemetry frame did not decode: {e}"),
         }

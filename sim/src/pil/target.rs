@@ -1,6 +1,7 @@
 //! The emulated target: QEMU booting the firmware in a private folder, and the two named
-//! pipes to it that carry the `tst-link` frames (host → target: checked frames, with a
-//! sequence number counted here; target → host: plain frames).
+//! pipes to it that carry `tst-link`'s checked frames both ways (host → target: with a
+//! sequence number counted here; target → host: numbered by the target, read with a
+//! [`CheckedReceiver`]: the pipe is lossless, so any frame it rejects fails the run).
 
 use std::collections::VecDeque;
 use std::fs::{File, OpenOptions};
@@ -12,8 +13,8 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use tst_link::{
-    HostMsg, CHECKED_HEADER_BYTES, CRC_BYTES, HEADER_BYTES, MAX_CHECKED_PAYLOAD, MAX_FRAME_BYTES,
-    SYNC,
+    CheckedReceiver, HostMsg, Rejects, CHECKED_HEADER_BYTES, CRC_BYTES, MAX_CHECKED_PAYLOAD,
+    MAX_FRAME_BYTES, SYNC,
 };
 
 use super::error::{io, PilError};
@@ -21,10 +22,10 @@ use super::options::{BadFrame, PilOptions};
 
 /// Why the frame reader stopped.
 enum ReadFault {
-    /// end of file between frames
+    /// end of file
     Closed,
-    /// end of file inside a frame
-    MidFrame,
+    /// the target's stream held a frame the checked receiver refused
+    Rejected(Rejects),
     /// the read failed
     Io(std::io::Error),
 }
@@ -110,33 +111,38 @@ fn mkfifo(path: &Path) -> Result<(), PilError> {
     }
 }
 
-/// Fill `buf` from `r`; the bytes read (fewer only at end of file).
-fn fill(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
-    let mut got = 0;
-    while got < buf.len() {
-        match r.read(&mut buf[got..]) {
-            Ok(0) => break,
-            Ok(n) => got += n,
+/// Read the target's checked stream from `r` and send each good new frame's payload on
+/// `frames`, until the stream ends, fails or holds a frame the receiver refuses (then that
+/// is sent as the last item). Stops when nobody listens any more.
+fn read_frames(r: &mut impl Read, frames: &mpsc::Sender<Result<Vec<u8>, ReadFault>>) {
+    let mut rx = Box::new(CheckedReceiver::new());
+    loop {
+        loop {
+            let payload = rx.next_payload().map(<[u8]>::to_vec);
+            // a refusal is seen by the time the good frame behind it is found: it goes
+            // first
+            if rx.rejects().total() > 0 {
+                let _ = frames.send(Err(ReadFault::Rejected(rx.rejects())));
+                return;
+            }
+            let Some(payload) = payload else { break };
+            if frames.send(Ok(payload)).is_err() {
+                return;
+            }
+        }
+        match r.read(rx.space()) {
+            Ok(0) => {
+                let _ = frames.send(Err(ReadFault::Closed));
+                return;
+            }
+            Ok(n) => rx.filled(n),
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
+            Err(e) => {
+                let _ = frames.send(Err(ReadFault::Io(e)));
+                return;
+            }
         }
     }
-    Ok(got)
-}
-
-/// One frame's payload: the header, then exactly the bytes it announces.
-fn read_frame(r: &mut impl Read) -> Result<Vec<u8>, ReadFault> {
-    let mut header = [0u8; HEADER_BYTES];
-    match fill(r, &mut header).map_err(ReadFault::Io)? {
-        0 => return Err(ReadFault::Closed),
-        HEADER_BYTES => {}
-        _ => return Err(ReadFault::MidFrame),
-    }
-    let mut payload = vec![0u8; tst_link::payload_len(header)];
-    if fill(r, &mut payload).map_err(ReadFault::Io)? < payload.len() {
-        return Err(ReadFault::MidFrame);
-    }
-    Ok(payload)
 }
 
 /// What QEMU wrote to its stdout and stderr.
@@ -250,13 +256,7 @@ impl Target {
         let (tx_frames, from_target) = mpsc::channel();
         std::thread::spawn(move || {
             let mut r = BufReader::new(from_file);
-            loop {
-                let frame = read_frame(&mut r);
-                let end = frame.is_err();
-                if tx_frames.send(frame).is_err() || end {
-                    return;
-                }
-            }
+            read_frames(&mut r, &tx_frames);
         });
 
         let Some(child) = guard.child.take() else {
@@ -317,9 +317,9 @@ impl Target {
         match self.from_target.recv_timeout(self.timeout) {
             Ok(Ok(payload)) => Ok(payload),
             Ok(Err(ReadFault::Closed)) => Err(self.link_error("the target closed the link")),
-            Ok(Err(ReadFault::MidFrame)) => {
-                Err(self.link_error("the target closed the link mid-frame"))
-            }
+            Ok(Err(ReadFault::Rejected(r))) => Err(self.link_error(format!(
+                "the target sent a frame that fails its checks ({r:?})"
+            ))),
             Ok(Err(ReadFault::Io(e))) => Err(self.link_error(format!("link read failed: {e}"))),
             Err(_) => Err(self.link_error("the target did not answer in time")),
         }
@@ -458,5 +458,62 @@ mod tests {
         ] {
             assert!(bad_bytes(&bad, &next, &history).is_err(), "{bad:?}");
         }
+    }
+}
+
+#[cfg(test)]
+mod stream_tests {
+    use super::*;
+
+    fn frame(seq: u16, payload: &[u8]) -> Vec<u8> {
+        let mut buf = [0u8; 64];
+        match tst_link::encode_checked_frame(payload, seq, &mut buf) {
+            Ok(f) => f.to_vec(),
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// The target's stream is read with the checked receiver: good frames come out in
+    /// order, in whatever pieces the pipe hands them; the first frame that fails its
+    /// checks (the pipe is lossless: the target sent it wrong) ends the stream as an error.
+    #[test]
+    fn the_target_stream_hands_out_good_frames_and_fails_on_a_corrupt_one() {
+        let mut stream = frame(1, b"one");
+        stream.extend(frame(2, b"two"));
+        let mut bad = frame(3, b"three");
+        bad[8] ^= 0x10;
+        stream.extend(bad);
+        stream.extend(frame(4, b"four"));
+        let (tx, rx) = mpsc::channel();
+        // a reader that hands out three bytes at a time
+        struct Trickle(VecDeque<u8>);
+        impl Read for Trickle {
+            fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+                let n = buf.len().min(3).min(self.0.len());
+                for b in buf.iter_mut().take(n) {
+                    *b = self.0.pop_front().unwrap_or(0);
+                }
+                Ok(n)
+            }
+        }
+        read_frames(&mut Trickle(stream.into()), &tx);
+        drop(tx);
+        let got: Vec<_> = rx.iter().collect();
+        assert_eq!(got.len(), 3, "two good frames, then the refusal");
+        assert!(matches!(&got[0], Ok(p) if p.ends_with(b"one")));
+        assert!(matches!(&got[1], Ok(p) if p.ends_with(b"two")));
+        assert!(
+            matches!(&got[2], Err(ReadFault::Rejected(r)) if r.bad_crc == 1),
+            "the corrupt frame must end the stream as a bad CRC"
+        );
+    }
+
+    #[test]
+    fn a_target_stream_that_ends_is_closed() {
+        let (tx, rx) = mpsc::channel();
+        read_frames(&mut &frame(1, b"only")[..], &tx);
+        drop(tx);
+        let got: Vec<_> = rx.iter().collect();
+        assert!(matches!(&got[..], [Ok(_), Err(ReadFault::Closed)]));
     }
 }
