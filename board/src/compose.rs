@@ -566,6 +566,7 @@ impl<H: Hardware> Board<H> {
             SensorMsg::TugAttitude { sample, .. } => devices.tug.deliver(sample),
             SensorMsg::Pose { sample, .. } => devices.pose.deliver(sample),
             SensorMsg::Direction { sample, .. } => devices.direction.deliver(sample),
+            SensorMsg::Command(command) => self.runner.command(command),
         }
     }
 }

@@ -18,13 +18,13 @@
 use embedded_hal_nb::nb;
 use embedded_hal_nb::serial::{self, Read, Write};
 use serde::{Deserialize, Serialize};
-use tst_controller::Outputs;
+use tst_controller::{Outputs, Telecommand};
 use tst_hal::{ErrorKind, RelativePoseSample, TetherDirectionSample, TugAttitudeSample};
 use tst_link::{CheckedReceiver, DecodeError, EncodeError, Rejects};
 
 use crate::stage::StageState;
 
-/// [B] transmit buffer: the largest [`BoardTelemetry`] frame is 378 B (`tests/link.rs`
+/// [B] transmit buffer: the largest [`BoardTelemetry`] frame is 390 B (`tests/link.rs`
 /// checks it fits).
 pub const TX_BYTES: usize = 512;
 /// [B] receive buffer (the checked receiver's): the largest [`SensorMsg`] frame is 62 B.
@@ -104,6 +104,9 @@ pub enum SensorMsg {
         /// [-] the sample
         sample: TetherDirectionSample,
     },
+    /// An operator's telecommand, relayed by the tug: the next tick carries it (a second
+    /// one before that tick replaces it); the tick's telemetry acknowledges it.
+    Command(Telecommand),
 }
 
 impl SensorMsg {
@@ -122,6 +125,7 @@ impl SensorMsg {
                 sample.t_us = frame_start_us.saturating_sub(u64::from(age_us));
                 SensorMsg::Direction { age_us, sample }
             }
+            command @ SensorMsg::Command(_) => command,
         }
     }
 }

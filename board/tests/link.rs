@@ -39,7 +39,14 @@ fn tug(age_us: u32) -> SensorMsg {
 
 #[test]
 fn the_largest_telemetry_and_sensor_frames_fit_their_buffers() {
+    let mut outputs = tst_controller::Outputs::default();
+    // the largest acknowledgement: a command with a payload, refused
+    outputs.telemetry.command = Some(tst_controller::CommandAck {
+        command: tst_controller::Telecommand::SetPrecheckBudget { budget_s: 1.0 },
+        refused: Some(tst_controller::CommandRefusal::OutOfRange),
+    });
     let worst = BoardTelemetry {
+        outputs,
         winch_write_error: Some(ErrorKind::Comm),
         offset_write_error: Some(ErrorKind::Comm),
         winch_cycle_error: Some(ErrorKind::Comm),
@@ -50,8 +57,8 @@ fn the_largest_telemetry_and_sensor_frames_fit_their_buffers() {
     };
     let mut buf = [0u8; 1024];
     let n = tst_link::encode_checked_frame(&worst, 1, &mut buf).map(|f| f.len());
-    assert_eq!(n, Ok(382), "the largest telemetry frame (docs/board.md)");
-    const { assert!(382 <= TX_BYTES) };
+    assert_eq!(n, Ok(390), "the largest telemetry frame (docs/board.md)");
+    const { assert!(390 <= TX_BYTES) };
     let largest_sensor = [
         tug(0),
         SensorMsg::Pose {

@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use embedded_hal_mock::eh1::digital::{State, Transaction as Pin};
 use tst_board::{Inbox, SensorMsg, StageState};
-use tst_controller::Mode;
+use tst_controller::{CommandAck, CommandRefusal, Mode, Telecommand};
 
 /// [µs] first tick.
 const T0: u64 = 100_000;
@@ -51,6 +51,12 @@ fn a_whole_tick_reads_steps_writes_and_sends_every_transaction_in_order() {
         },
     ];
     assert_eq!(rig.deliver(&msgs, 60_000), 3);
+    // a telecommand relayed over the same link: not allowed now (nothing is held), so
+    // tick A refuses it and says so, and changes nothing
+    assert_eq!(
+        rig.deliver(&[SensorMsg::Command(Telecommand::ArmDetumble)], 60_000),
+        1
+    );
 
     // Tick A: the HX711 reset starts (PD_SCK high); the winch's first encoder sample.
     rig.expect_pin("sck", &[Pin::set(State::High)]);
@@ -58,6 +64,13 @@ fn a_whole_tick_reads_steps_writes_and_sends_every_transaction_in_order() {
     let a = rig.tick(T0);
     assert_eq!(a.tick, 1);
     assert_eq!(a.outputs.mode, Mode::Standby);
+    assert_eq!(
+        a.outputs.telemetry.command,
+        Some(CommandAck {
+            command: Telecommand::ArmDetumble,
+            refused: Some(CommandRefusal::NotHeld),
+        })
+    );
     assert_eq!(a.stage, StageState::Homed);
     assert_eq!(
         a.offset_write_error, None,

@@ -20,7 +20,7 @@ use crate::stages::supervisor::{EstimateStatus, Health, Supervisor};
 use crate::stages::time::TimeBase;
 use crate::stages::tracking::ActuatorMonitor;
 use crate::telemetry::{record, Outputs, SupervisorReport, TickData};
-use crate::types::{Inputs, Mode};
+use crate::types::{CommandAck, Inputs, Mode, Telecommand};
 
 /// The true debris attitude and rate, for the oracle [`Controller::step_with_truth`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,6 +117,7 @@ impl Controller {
     /// in flight.
     pub fn step_with_truth(&mut self, inputs: &Inputs, truth: Option<&DebrisTruth>) -> Outputs {
         let tick = self.time.update(inputs.t_us, inputs.read_errors.clock);
+        let command = inputs.command.map(|c| self.command(c));
         let sensed = self.gate.update(inputs, &tick, self.offset_law.command_m());
         let mut estimate = self.estimator.tick(tick.dt_s, &sensed);
         if let Some(t) = truth {
@@ -176,7 +177,7 @@ impl Controller {
         });
         self.monitor
             .commanded(reel.rate_m_s, (offset.u_m, offset.v_m));
-        let telemetry = record(&TickData {
+        let mut telemetry = record(&TickData {
             tick: &tick,
             sensed: &sensed,
             estimate: &estimate,
@@ -191,6 +192,7 @@ impl Controller {
             offset: &offset,
             reel: &reel,
         });
+        telemetry.command = command;
         Outputs {
             reel_rate_cmd_m_s: reel.rate_m_s,
             offset_cmd_u_m: offset.u_m,
@@ -202,6 +204,24 @@ impl Controller {
 }
 
 impl Controller {
+    /// Validate and act on an operator's telecommand; its acknowledgement.
+    #[inline(never)] // rare (firmware flash)
+    fn command(&mut self, command: Telecommand) -> CommandAck {
+        let refused = self.supervisor.command(command);
+        let command = match command {
+            Telecommand::SetPrecheckBudget { budget_s } if refused.is_none() => {
+                self.precheck.set_budget_s(budget_s);
+                command
+            }
+            // echoed finite: telemetry carries no NaN
+            Telecommand::SetPrecheckBudget { budget_s } if !budget_s.is_finite() => {
+                Telecommand::SetPrecheckBudget { budget_s: 0.0 }
+            }
+            other => other,
+        };
+        CommandAck { command, refused }
+    }
+
     /// [m] the slack the pose sensor confirms (0 when it does not): the deployed length
     /// minus the span from the tug's exit to the debris anchor, beyond
     /// [`SLACK_CONFIRM_SIGMAS`](crate::params::SLACK_CONFIRM_SIGMAS) σ of the pose position

@@ -149,4 +149,7 @@ pub use telemetry::{Outputs, Telemetry};
 pub use time::{Tick, TimeBase, TimeParams};
 pub use tracking::{ActuatorMonitor, Tracking, TrackingParams};
 pub use tst_hal::FieldError;
-pub use types::{FaultFlags, Inputs, Mode, ReadErrors, WriteErrors, WriteReport};
+pub use types::{
+    CommandAck, CommandRefusal, FaultFlags, Inputs, Mode, ReadErrors, Telecommand, WriteErrors,
+    WriteReport, PRECHECK_BUDGET_RANGE_S,
+};

@@ -5,7 +5,7 @@ use crate::controller::{Controller, DebrisTruth};
 use crate::math::ClampTo;
 use crate::telemetry::Outputs;
 pub use crate::types::WriteErrors;
-use crate::types::{Inputs, ReadErrors, WriteReport};
+use crate::types::{Inputs, ReadErrors, Telecommand, WriteReport};
 use tst_hal::{
     Clock, Error, ErrorKind, OffsetActuator, RelativePoseSensor, TensionSensor,
     TetherDirectionSensor, TugAttitudeSensor, Winch,
@@ -124,6 +124,8 @@ pub struct Runner<C, A, P, T, D, W, O> {
     last: Inputs,
     last_write: WriteReport,
     write_error_count: u32,
+    /// the telecommand the next tick carries
+    command: Option<Telecommand>,
 }
 
 impl<C, A, P, T, D, W, O> Runner<C, A, P, T, D, W, O>
@@ -147,7 +149,13 @@ where
                 ..WriteReport::default()
             },
             write_error_count: 0,
+            command: None,
         }
+    }
+
+    /// Queue an operator's telecommand for the next tick (it replaces one not yet sent).
+    pub fn command(&mut self, command: Telecommand) {
+        self.command = Some(command);
     }
 
     /// Read all devices, step the controller, write the commands.
@@ -165,6 +173,7 @@ where
     pub fn tick_with_truth(&mut self, truth: Option<&DebrisTruth>) -> Outputs {
         let mut inp = self.devices.read_inputs(&self.last);
         inp.last_write = self.last_write;
+        inp.command = self.command.take();
         self.last = inp;
         let out = self.controller.step_with_truth(&inp, truth);
         self.last_write = self.devices.write(&out, &self.last_write);

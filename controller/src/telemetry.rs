@@ -11,7 +11,7 @@ use crate::stages::offset_law::OffsetCommand;
 use crate::stages::reel_law::ReelCommand;
 use crate::stages::time::Tick;
 use crate::stages::tracking::Tracking;
-use crate::types::{FaultFlags, Mode, ReadErrors, WriteErrors};
+use crate::types::{CommandAck, FaultFlags, Mode, ReadErrors, WriteErrors};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -89,6 +89,8 @@ pub struct Telemetry {
     /// [m] largest offset readback minus the position the held command gives through the
     /// stage servo, over both axes
     pub offset_tracking_residual_m: f32,
+    /// [-] the telecommand this tick carried and whether it was accepted (None: none came)
+    pub command: Option<CommandAck>,
 }
 
 /// Commands and telemetry of one tick.
@@ -179,6 +181,8 @@ pub fn record(d: &TickData<'_>) -> Telemetry {
         estimator_last_loss: est.last_loss,
         winch_tracking_residual_m_s: d.tracking.winch_residual_m_s,
         offset_tracking_residual_m: d.tracking.offset_residual_m,
+        // set by the controller after the record (`Controller::step`)
+        command: None,
     })
 }
 

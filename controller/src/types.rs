@@ -195,6 +195,91 @@ pub struct WriteReport {
     pub offset_v_m: f32,
 }
 
+/// An operator's telecommand, carried with a tick's inputs (at most one per tick). Each is
+/// validated against the current mode: one that is not allowed is refused whole and
+/// reported ([`CommandAck`] in the telemetry), never acted on in part.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Telecommand {
+    /// Clear a latched Safe (the supervisor's or the operator's): Safe then clears to
+    /// Standby as after any fault, once the faults are gone. Refused when not latched.
+    ClearSafeLatch,
+    /// Go to Safe now and stay there, latched, until [`Telecommand::ClearSafeLatch`].
+    /// Refused when Safe is already latched.
+    AbortToSafe,
+    /// Go to Standby and stay there (drum parked, offset held) until
+    /// [`Telecommand::ArmDetumble`]. Refused in Safe and when already held.
+    HoldStandby,
+    /// End a [`Telecommand::HoldStandby`]: Standby goes on to Check and Detumble. Refused
+    /// when not held.
+    ArmDetumble,
+    /// Set the pre-check's time budget. Only in Standby or Check (before the detumble is
+    /// judged), and only within [`PRECHECK_BUDGET_RANGE_S`].
+    SetPrecheckBudget {
+        /// [s] the new budget
+        budget_s: f32,
+    },
+}
+
+impl Telecommand {
+    /// [-] the command's name (kebab-case, as scenarios and the telemetry write it).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Telecommand::ClearSafeLatch => "clear-safe-latch",
+            Telecommand::AbortToSafe => "abort-to-safe",
+            Telecommand::HoldStandby => "hold-standby",
+            Telecommand::ArmDetumble => "arm-detumble",
+            Telecommand::SetPrecheckBudget { .. } => "set-precheck-budget",
+        }
+    }
+}
+
+impl CommandAck {
+    /// [-] `accepted`, or the refusal's name (kebab-case).
+    pub fn result_str(&self) -> &'static str {
+        match self.refused {
+            None => "accepted",
+            Some(CommandRefusal::NotLatched) => "not-latched",
+            Some(CommandRefusal::AlreadyLatched) => "already-latched",
+            Some(CommandRefusal::InSafe) => "in-safe",
+            Some(CommandRefusal::AlreadyHeld) => "already-held",
+            Some(CommandRefusal::NotHeld) => "not-held",
+            Some(CommandRefusal::NotBeforeDetumble) => "not-before-detumble",
+            Some(CommandRefusal::OutOfRange) => "out-of-range",
+        }
+    }
+}
+
+/// [s] the pre-check budgets a telecommand may set.
+pub const PRECHECK_BUDGET_RANGE_S: (f32, f32) = (1.0, 3600.0);
+
+/// Why a telecommand was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CommandRefusal {
+    /// `ClearSafeLatch` with Safe not latched
+    NotLatched,
+    /// `AbortToSafe` with Safe already latched
+    AlreadyLatched,
+    /// `HoldStandby` in Safe (clear it first)
+    InSafe,
+    /// `HoldStandby` while already held
+    AlreadyHeld,
+    /// `ArmDetumble` while not held
+    NotHeld,
+    /// `SetPrecheckBudget` outside Standby and Check
+    NotBeforeDetumble,
+    /// `SetPrecheckBudget` with a budget outside the range (or not finite)
+    OutOfRange,
+}
+
+/// A telecommand's acknowledgement, in the telemetry of the tick that carried it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CommandAck {
+    /// [-] the command
+    pub command: Telecommand,
+    /// [-] why it was refused (None: accepted and acted on this tick)
+    pub refused: Option<CommandRefusal>,
+}
+
 /// Everything the controller reads in one tick.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Inputs {
@@ -219,6 +304,8 @@ pub struct Inputs {
     pub read_errors: ReadErrors,
     /// [-] the previous tick's command writes: which failed, what the devices hold
     pub last_write: WriteReport,
+    /// [-] an operator's telecommand, if one came with this tick
+    pub command: Option<Telecommand>,
 }
 
 /// Controller mode.

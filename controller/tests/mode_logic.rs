@@ -90,7 +90,10 @@ fn repeated_safe_entries_within_the_window_latch_safe_and_say_so() {
 
 #[test]
 fn safe_entries_for_the_tether_state_alone_do_not_latch() {
-    // the load cell reads near zero for 7 s every 30 s, four times: four slack faults
+    // the load cell reads near zero for 7 s every 30 s, four times: slack faults, at least
+    // as many Safe entries as would latch an equipment fault (one or more per dip: the
+    // reel's answer to the false reading, then the closing guard's, can slacken the tether
+    // for real after it)
     let outs = run(200.0, |t, i| {
         if t >= 30.0 && (t - 30.0) % 30.0 < 7.0 && t < 150.0 {
             i.tension.tension_n = 0.3 + 0.01 * ((t * 10.0).round() % 7.0) as f32;
@@ -100,7 +103,8 @@ fn safe_entries_for_the_tether_state_alone_do_not_latch() {
         .windows(2)
         .filter(|w| w[0].mode != Mode::Safe && w[1].mode == Mode::Safe)
         .count();
-    assert_eq!(entries, 4);
+    let latching = Config::scenario_of_record().safe_latch_entries as usize;
+    assert!(entries >= latching, "{entries} Safe entries");
     assert!(outs.iter().all(|o| !o.telemetry.faults.safe_latched));
     assert_ne!(outs.last().unwrap().mode, Mode::Safe);
 }

@@ -83,12 +83,29 @@ fn winch_and_offset_fault_flags_send_the_controller_to_safe() {
 
 #[test]
 fn sustained_slack_and_tether_break_send_the_controller_to_safe() {
-    let outs = run(80.0, |t, i| {
+    // the tether breaks at 30 s: no tension any more (the load cell reads it, the direction
+    // sensor loses it), and the tow carries the tug away, so the pose never sees the span
+    // short of the deployed length (a tether seen slack is slack, never a break: issue 20)
+    let mut ctl = Controller::new(Config::scenario_of_record()).unwrap();
+    let mut pl = Plant::new(PlantParams::record(), [0.3, 4.0, -2.0]);
+    let mut sn = Sensors::new(21);
+    let mut outs = Vec::new();
+    for k in 0..800u64 {
+        let t_us = k * 100_000;
+        let t = t_us as f64 * 1e-6;
         if t > 30.0 {
-            i.tension.tension_n = 0.0;
-            i.direction.valid = false;
+            pl.fixed_tension = Some(0.0);
         }
-    });
+        let mut inp = sn.inputs(&pl, t_us);
+        if t > 30.0 {
+            inp.tension.tension_n = 0.0;
+            inp.direction.valid = false;
+        }
+        let out = ctl.step(&inp);
+        pl.apply(&out);
+        pl.advance(0.1, 0.01);
+        outs.push(out);
+    }
     // loss of tension is a fault after slack_timeout_s (5 s), and is classified as a
     // break after break_timeout_s (30 s) of the averaged tension near zero
     let safe_at = first(&outs, Mode::Safe).unwrap();

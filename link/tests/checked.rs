@@ -224,7 +224,7 @@ proptest! {
 }
 
 #[test]
-fn a_tick_frame_is_196_bytes_and_a_config_fits_the_receiver() {
+fn a_tick_frame_is_197_bytes_and_a_config_fits_the_receiver() {
     let config = frame(
         &HostMsg::Config(tst_controller::Config::scenario_of_record()),
         1,
@@ -240,7 +240,7 @@ fn a_tick_frame_is_196_bytes_and_a_config_fits_the_receiver() {
         "checked Config frame {} B; Tick reply payload {reply} B",
         config.len()
     );
-    assert_eq!(frame(&tick(1), 2).len(), 196);
+    assert_eq!(frame(&tick(1), 2).len(), 197);
     assert!(config.len() <= MAX_CHECKED_PAYLOAD + tst_link::CHECKED_OVERHEAD);
 }
 

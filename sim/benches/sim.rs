@@ -62,6 +62,10 @@ impl FlightComputer for Recorder {
         self.inputs.borrow_mut().push(*self.runner.last_inputs());
         Ok(out)
     }
+
+    fn command(&mut self, command: tst_controller::Telecommand) {
+        self.runner.command(command);
+    }
 }
 
 /// The controller inputs of the whole scenario of record, tick by tick.

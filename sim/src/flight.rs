@@ -7,6 +7,7 @@
 use serde::Serialize;
 use tst_controller::{
     Config, ConfigError, Controller, DebrisTruth, Outputs, Runner, RunnerDevices as CtlDevices,
+    Telecommand,
 };
 
 use crate::devices::{
@@ -397,11 +398,18 @@ pub trait FlightComputer {
         let _ = truth;
         self.tick()
     }
+
+    /// Queue an operator's telecommand: the next tick's inputs carry it.
+    fn command(&mut self, command: Telecommand);
 }
 
 impl FlightComputer for SimRunner {
     fn tick(&mut self) -> Result<Outputs, TickError> {
         Ok(Runner::tick(self))
+    }
+
+    fn command(&mut self, command: Telecommand) {
+        Runner::command(self, command);
     }
 }
 
@@ -433,5 +441,9 @@ impl FlightComputer for OracleRunner {
 
     fn tick_with_truth(&mut self, truth: &DebrisTruth) -> Result<Outputs, TickError> {
         Ok(Runner::tick_with_truth(&mut self.runner, Some(truth)))
+    }
+
+    fn command(&mut self, command: Telecommand) {
+        Runner::command(&mut self.runner, command);
     }
 }

@@ -127,6 +127,10 @@ pub struct Row {
     /// [-] the supervisor's active faults, snake_case names joined by `+` (empty when none)
     #[serde(serialize_with = "fault_names")]
     pub faults: FaultFlags,
+    /// [-] the telecommand this tick carried (kebab-case; empty when none)
+    pub command: &'static str,
+    /// [-] `accepted` or why it was refused (kebab-case; empty when none)
+    pub command_result: &'static str,
 }
 
 /// The active faults' names joined by `+` (`tension_stale+slack`; empty when none).

@@ -99,7 +99,6 @@ duration_s = 5.0
 kind = "offset-stuck"
 start_s = 100.0
 duration_s = 5.0
-axis = 0
 
 [[faults]]
 kind = "thrust-scale"

@@ -207,14 +207,14 @@ fn injection_plan(ticks: u64) -> (BTreeMap<u64, Vec<BadFrame>>, Rejects) {
     for i in 0..INJECTIONS_PER_KIND {
         let i = i as usize;
         single.push(garbage(1 + next(300) as usize, &mut next));
-        // a Tick frame is 196 B: from just its header to well inside it
+        // a Tick frame is 197 B: from just its header to well inside it
         single.push(BadFrame::Truncated(6 + (i * 29) % 178));
         single.push(BadFrame::Oversized(
             tst_link::MAX_CHECKED_PAYLOAD + 1 + next(3000) as usize,
         ));
         // 1: the previous frame (the same sequence number less one), up to 20 back
         single.push(BadFrame::Replay(1 + (i * 7) % 20));
-        single.push(BadFrame::BitFlip(next(196 * 8) as usize));
+        single.push(BadFrame::BitFlip(next(197 * 8) as usize));
     }
     // several in a row before one good frame; a garbage run first, as inside a
     // truncated frame's announced bytes it would be part of that frame
@@ -400,4 +400,50 @@ fn the_oracle_policy_is_refused_in_the_loop_with_the_firmware() {
     );
     let e = r.err().expect("refused").to_string();
     assert!(e.contains("offset-reel-truth"), "{e}");
+}
+
+/// Telecommands ride to the target in the tick's inputs and come back acknowledged in its
+/// telemetry (issue 20): the latched run of `tests/tests/sil_faults.rs` is cleared at 60 s
+/// by the firmware itself, tick for tick as the host build does.
+#[test]
+fn a_telecommand_goes_through_the_firmware_and_is_acknowledged() {
+    let Some((elf, options)) = prerequisites() else {
+        return;
+    };
+    let text = tst_testkit::text("detumble.toml")
+        .replace("duration_s = 900.0", "duration_s = 120.0")
+        + "\n[[faults]]\nkind = \"winch-ignores-commands\"\nstart_s = 20.0\nduration_s = 20.0\n"
+        + "\n[[commands]]\nt_s = 60.0\nkind = \"clear-safe-latch\"\n"
+        + "\n[[commands]]\nt_s = 61.0\nkind = \"clear-safe-latch\"\n";
+    let scenario = tst_sim::scenario::Scenario::from_toml_str(&text).expect("scenario");
+    let run = RunOptions {
+        seed: 1,
+        policy: Policy::OffsetReel,
+    };
+    let sil = Simulation::new(&scenario, run)
+        .and_then(|s| s.run(|_, _| {}))
+        .expect("SIL run");
+    let (sim, stats) =
+        tst_sim::pil::simulation(&scenario, run, &elf, &options).expect("PIL launch");
+    let pil = sim.run(|_, _| {}).expect("PIL run");
+    let acks = |rows: &[tst_sim::telemetry::Row]| -> Vec<(i64, &'static str, &'static str)> {
+        rows.iter()
+            .filter(|r| !r.command.is_empty())
+            .map(|r| (r.t.round() as i64, r.command, r.command_result))
+            .collect()
+    };
+    let expected = vec![
+        (60, "clear-safe-latch", "accepted"),
+        (61, "clear-safe-latch", "not-latched"),
+    ];
+    assert_eq!(acks(&pil.rows), expected);
+    assert_eq!(acks(&sil.rows), expected);
+    let shadow = stats.borrow().shadow.expect("shadow comparison");
+    assert_eq!(
+        shadow.identical_ticks, shadow.ticks,
+        "the target answers as the host build"
+    );
+    let mode_at = |t: f64| pil.rows.iter().find(|r| r.t >= t).map(|r| r.mode);
+    assert_eq!(mode_at(59.0), Some("safe"), "latched before the command");
+    assert_ne!(pil.summary.final_mode, "safe", "cleared by the command");
 }

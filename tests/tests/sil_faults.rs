@@ -832,6 +832,10 @@ impl tst_sim::flight::FlightComputer for DeafOffsetComputer {
     fn tick(&mut self) -> Result<tst_controller::Outputs, tst_sim::flight::TickError> {
         Ok(self.0.tick())
     }
+
+    fn command(&mut self, command: tst_controller::Telecommand) {
+        self.0.command(command);
+    }
 }
 
 #[test]
@@ -888,4 +892,130 @@ fn an_offset_stage_that_ignores_its_commands_is_offset_tracking_and_the_loop_rec
         "the stage raises no flag"
     );
     recovers("offset ignores commands", &r, 400.0);
+}
+
+// ---- telecommands (issue 20) ----------------------------------------------------------
+
+/// `[[commands]]` TOML for one telecommand.
+fn command(t_s: f64, kind: &str, extra: &str) -> String {
+    format!("\n[[commands]]\nt_s = {t_s}\nkind = \"{kind}\"\n{extra}\n")
+}
+
+/// The operator's way out of a latched Safe: a 20 s `winch-ignores-commands` fault latches
+/// Safe (three entries within the window, 32.4 s); without a command the run stays there
+/// to the end, the debris still turning; `clear-safe-latch` at 60 s, acknowledged in the
+/// telemetry, brings it to Stable by the end.
+#[test]
+fn a_clear_safe_latch_command_brings_a_latched_run_to_stable() {
+    let fault = fault("winch-ignores-commands", 20.0, Some(20.0), "");
+    let latched = run_fault(&scenario_with("detumble.toml", 900.0, &fault), 20.0);
+    common("latched", &latched);
+    assert!(latched.flags_seen.contains(&"safe_latched"));
+    assert_eq!(
+        latched.final_mode, "safe",
+        "without a command, latched to the end"
+    );
+    assert!(latched.stabilized_from_s.is_none());
+
+    let s = scenario_with(
+        "detumble.toml",
+        900.0,
+        &(fault + &command(60.0, "clear-safe-latch", "")),
+    );
+    let r = run_fault(&s, 20.0);
+    common("cleared at 60 s", &r);
+    let acks: Vec<_> = r
+        .rows
+        .iter()
+        .filter(|x| !x.command.is_empty())
+        .map(|x| (x.t, x.command, x.command_result))
+        .collect();
+    assert_eq!(acks, vec![(60.0, "clear-safe-latch", "accepted")]);
+    assert_eq!(r.final_mode, "stable");
+    let t = r
+        .stabilized_from_s
+        .expect("stabilized after the latch was cleared");
+    println!("cleared at 60 s: stabilized from {t:.1} s");
+    assert!(t > 60.0);
+}
+
+/// Each command is checked against the mode: refused whole and reported when it is not
+/// allowed (and nothing changes), acted on when it is.
+#[test]
+fn telecommands_are_refused_when_not_allowed_and_acted_on_when_they_are() {
+    let cmds = [
+        // not latched: refused, and the run goes on as without it
+        command(1.0, "clear-safe-latch", ""),
+        // not held
+        command(2.0, "arm-detumble", ""),
+        // in Check or Detumble by 30 s: too late for the budget
+        command(30.0, "set-precheck-budget", "budget_s = 200.0"),
+        // hold in Standby from 100 s (the debris is stable by then) ...
+        command(100.0, "hold-standby", ""),
+        command(101.0, "hold-standby", ""),
+        // ... a budget is allowed there, if in range
+        command(110.0, "set-precheck-budget", "budget_s = 0.5"),
+        command(111.0, "set-precheck-budget", "budget_s = 200.0"),
+        // ... and armed again at 150 s
+        command(150.0, "arm-detumble", ""),
+        // abort to Safe at 300 s: latched, so a second abort is refused; cleared at 320 s
+        command(300.0, "abort-to-safe", ""),
+        command(301.0, "abort-to-safe", ""),
+        command(320.0, "clear-safe-latch", ""),
+    ]
+    .concat();
+    let s = scenario_with("detumble.toml", 600.0, &cmds);
+    let r = run_fault(&s, 0.0);
+    common("telecommands", &r);
+    let acks: Vec<_> = r
+        .rows
+        .iter()
+        .filter(|x| !x.command.is_empty())
+        .map(|x| (x.t.round() as i64, x.command, x.command_result))
+        .collect();
+    assert_eq!(
+        acks,
+        vec![
+            (1, "clear-safe-latch", "not-latched"),
+            (2, "arm-detumble", "not-held"),
+            (30, "set-precheck-budget", "not-before-detumble"),
+            (100, "hold-standby", "accepted"),
+            (101, "hold-standby", "already-held"),
+            (110, "set-precheck-budget", "out-of-range"),
+            (111, "set-precheck-budget", "accepted"),
+            (150, "arm-detumble", "accepted"),
+            (300, "abort-to-safe", "accepted"),
+            (301, "abort-to-safe", "already-latched"),
+            (320, "clear-safe-latch", "accepted"),
+        ]
+    );
+    let mode_at = |t: f64| {
+        r.rows
+            .iter()
+            .find(|x| x.t >= t)
+            .map(|x| x.mode)
+            .unwrap_or("none")
+    };
+    // the early refusals changed nothing: stable as without them
+    assert_eq!(mode_at(90.0), "stable");
+    // held in Standby from 100 s to 150 s, the drum parked
+    for t in [100.0, 120.0, 149.9] {
+        assert_eq!(mode_at(t), "standby", "at {t} s");
+    }
+    assert!(r
+        .rows
+        .iter()
+        .filter(|x| x.t >= 100.5 && x.t < 150.0)
+        .all(|x| x.cmd_reel_rate == 0.0));
+    // armed: on through Check (converged already: one tick) to Detumble, whose pre-check
+    // judges the 200 s budget
+    assert_eq!(mode_at(150.0), "check");
+    assert_eq!(mode_at(150.1), "detumble");
+    // aborted: Safe, latched, from 300 s to the clearing at 320 s
+    for t in [300.0, 310.0, 319.9] {
+        assert_eq!(mode_at(t), "safe", "at {t} s");
+    }
+    assert!(r.flags_seen.contains(&"safe_latched"));
+    // cleared: out of Safe and stable again by the end
+    assert_eq!(r.final_mode, "stable");
 }

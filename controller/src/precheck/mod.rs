@@ -58,6 +58,11 @@ impl Precheck {
         *self = Precheck::new(&self.params);
     }
 
+    /// Set the time budget the next pre-check judges against (a telecommand).
+    pub fn set_budget_s(&mut self, budget_s: f32) {
+        self.params.set_budget_s(budget_s);
+    }
+
     /// The last report.
     pub fn report(&self) -> &PrecheckReport {
         &self.report

@@ -138,6 +138,11 @@ impl PrecheckParams {
         self.budget_s
     }
 
+    /// Set the budget (a telecommand, validated by the supervisor).
+    pub(crate) fn set_budget_s(&mut self, budget_s: f32) {
+        self.budget_s = budget_s;
+    }
+
     /// [N] the tension the prediction is made at: the towing tension `T_n`, or the
     /// measured one when the tow is too weak to hold the tether taut (`T_n ≤ T_min`).
     pub fn sustained_tension_n(&self, measured_n: Option<f32>) -> f32 {

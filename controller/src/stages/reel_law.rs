@@ -579,15 +579,21 @@ impl ReelLaw {
     /// bodies close faster than the guard: only the tow holds the tether taut, and without
     /// it (a thrust outage) holding the tension by reeling in pulls the bodies together,
     /// faster the longer it lasts (0.38 m/s after 20 s; `docs/faults.md`). The tether is let
-    /// go slack instead, and Safe takes up the slack the pose sensor sees.
+    /// go slack instead, and Safe takes up the slack the pose sensor sees. On while the
+    /// closing the tension does not explain is above the guard and the bodies close at more
+    /// than half of it; off below half of each.
     fn closing_guard(&mut self, rate_m_s: f32, feedforward_m_s: f32) -> f32 {
         let guard = self.params.closing_guard_m_s;
-        let closing_m_s = -self.tow.unexplained_m_s;
-        self.closing = if self.closing {
-            closing_m_s > CLOSING_GUARD_RELEASE * guard
+        let unexplained_m_s = -self.tow.unexplained_m_s;
+        // the bodies must really close too: a load cell that reads low on a taut tether
+        // makes the tension explain a separation that does not happen, never a closing
+        let closing_m_s = self.tow.tracker.approach_m_s();
+        let on_m_s = if self.closing {
+            CLOSING_GUARD_RELEASE * guard
         } else {
-            closing_m_s > guard
+            guard
         };
+        self.closing = unexplained_m_s > on_m_s && closing_m_s > 0.5 * on_m_s;
         if self.closing && feedforward_m_s.is_finite() {
             rate_m_s.max(feedforward_m_s.min(0.0))
         } else {

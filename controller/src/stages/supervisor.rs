@@ -10,7 +10,9 @@ use crate::stages::gate::Sensed;
 use crate::stages::measures::EstimatedMeasures;
 use crate::stages::time::Tick;
 use crate::stages::tracking::Tracking;
-use crate::types::{FaultFlags, Mode, ReadErrors, WriteErrors};
+use crate::types::{
+    CommandRefusal, FaultFlags, Mode, ReadErrors, Telecommand, WriteErrors, PRECHECK_BUDGET_RANGE_S,
+};
 
 /// [s] ceiling of the boot and mode clocks (keeps them finite).
 pub const MAX_MODE_TIME_S: f32 = 1.0e9;
@@ -342,6 +344,9 @@ pub struct Supervisor {
     tether_refused: bool,
     /// [s] time in Taut since the pre-check was last asked for
     recheck_s: f32,
+    /// [-] the operator holds the supervisor in Standby (`HoldStandby`, until
+    /// `ArmDetumble`)
+    held: bool,
 }
 
 impl Supervisor {
@@ -369,6 +374,7 @@ impl Supervisor {
             check_overdue: false,
             tether_refused: false,
             recheck_s: 0.0,
+            held: false,
         }
     }
 
@@ -622,6 +628,56 @@ impl Supervisor {
         self.tether_refused = refused;
     }
 
+    /// Validate and act on an operator's telecommand (before [`Supervisor::update`] of the
+    /// same tick); the refusal, if it is not allowed now (then nothing changes). Accepted,
+    /// `SetPrecheckBudget` changes nothing here: the controller hands the budget to the
+    /// pre-check.
+    pub fn command(&mut self, command: Telecommand) -> Option<CommandRefusal> {
+        match command {
+            Telecommand::ClearSafeLatch if !self.latched => Some(CommandRefusal::NotLatched),
+            Telecommand::ClearSafeLatch => {
+                // the entries that latched it are forgotten with it: the next one starts
+                // a new count
+                self.latched = false;
+                self.safe_entries = [None; SAFE_LATCH_MEMORY];
+                None
+            }
+            Telecommand::AbortToSafe if self.latched => Some(CommandRefusal::AlreadyLatched),
+            Telecommand::AbortToSafe => {
+                // Safe this tick (`safe_latched` is a fault), until the latch is cleared
+                self.latched = true;
+                None
+            }
+            Telecommand::HoldStandby if self.mode == Mode::Safe => Some(CommandRefusal::InSafe),
+            Telecommand::HoldStandby if self.held => Some(CommandRefusal::AlreadyHeld),
+            Telecommand::HoldStandby => {
+                self.held = true;
+                self.enter(Mode::Standby);
+                None
+            }
+            Telecommand::ArmDetumble if !self.held => Some(CommandRefusal::NotHeld),
+            Telecommand::ArmDetumble => {
+                self.held = false;
+                None
+            }
+            Telecommand::SetPrecheckBudget { budget_s } => {
+                let (lo, hi) = PRECHECK_BUDGET_RANGE_S;
+                if !matches!(self.mode, Mode::Standby | Mode::Check) {
+                    Some(CommandRefusal::NotBeforeDetumble)
+                } else if !(budget_s >= lo && budget_s <= hi) {
+                    Some(CommandRefusal::OutOfRange)
+                } else {
+                    None
+                }
+            }
+        }
+    }
+
+    /// [-] the operator holds the supervisor in Standby.
+    pub fn held(&self) -> bool {
+        self.held
+    }
+
     /// A fault is active: Safe. Offset-stage faults alone are held in Safe for
     /// `safe_clear_s`, then acknowledged: the laws go on with the axes that still move
     /// (see `offset_degraded`; a stage that lost its home moves no axis).
@@ -660,6 +716,8 @@ impl Supervisor {
                     self.enter(Mode::Standby);
                 }
             }
+            // the operator's hold: nothing goes on until `ArmDetumble`
+            Mode::Standby if self.held => {}
             Mode::Standby => {
                 let ready = Self::fresh(h.tug_age_s, c.tug_timeout_s)
                     && Self::fresh(h.tension_age_s, c.tension_timeout_s)

@@ -491,6 +491,7 @@ impl Sensors {
             offset_travel_m: Some(pl.p.travel as f32),
             read_errors: Default::default(),
             last_write: Default::default(),
+            command: None,
         }
     }
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::rc::Rc;
 use std::time::Instant;
 
-use tst_controller::{Config, Controller, Inputs, Outputs, WriteReport};
+use tst_controller::{Config, Controller, Inputs, Outputs, Telecommand, WriteReport};
 use tst_link::{HostMsg, Report, TargetMsg, MAX_FRAME_BYTES};
 
 use crate::devices::Devices;
@@ -35,6 +35,8 @@ pub struct PilBridge {
     ticks: u64,
     /// bad frames still to send, by tick (`PilOptions::inject`)
     inject: BTreeMap<u64, Vec<BadFrame>>,
+    /// the telecommand the next tick carries
+    command: Option<Telecommand>,
 }
 
 impl PilBridge {
@@ -78,6 +80,7 @@ impl PilBridge {
             finished: false,
             ticks: 0,
             inject: options.inject.clone(),
+            command: None,
         };
         let payload = bridge.target.exchange(&HostMsg::Config(*config))?;
         match bridge.reply(&payload)? {
@@ -191,7 +194,9 @@ fn unexpected(to: &'static str, reply: &TargetMsg<'_>) -> PilError {
 
 impl FlightComputer for PilBridge {
     fn tick(&mut self) -> Result<Outputs, TickError> {
-        let inputs = self.read_inputs();
+        let mut inputs = self.read_inputs();
+        // the telecommand rides to the target in the tick's inputs
+        inputs.command = self.command.take();
         let bad = self.inject.remove(&self.ticks).unwrap_or_default();
         let payload = self.target.exchange_with(&HostMsg::Tick(inputs), &bad)?;
         let reply = match self.reply(&payload)? {
@@ -212,6 +217,10 @@ impl FlightComputer for PilBridge {
             st.write_error_count = st.write_error_count.saturating_add(1);
         }
         Ok(out)
+    }
+
+    fn command(&mut self, command: Telecommand) {
+        self.command = Some(command);
     }
 }
 

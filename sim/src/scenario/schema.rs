@@ -44,6 +44,10 @@ pub struct ScenarioFile {
     /// injected faults (`[[faults]]`), applied by `crate::faults`
     #[serde(default)]
     pub faults: Vec<FaultSpec>,
+    /// operator telecommands (`[[commands]]`), each handed to the flight computer on the
+    /// first tick at or after its time
+    #[serde(default)]
+    pub commands: Vec<CommandSpec>,
     /// Monte Carlo dispersions (`[dispersions]`), drawn by `crate::montecarlo`
     #[serde(default)]
     pub dispersions: Option<Dispersions>,
@@ -529,6 +533,51 @@ impl BadValue {
             Self::Nan => f32::NAN,
             Self::Inf => f32::INFINITY,
             Self::NegInf => f32::NEG_INFINITY,
+        }
+    }
+}
+
+/// One `[[commands]]` entry: an operator's telecommand (`tst_controller::Telecommand`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandSpec {
+    /// [s] when it is sent (it rides on the first tick at or after this time)
+    pub t_s: f64,
+    /// which command
+    pub kind: CommandKind,
+    /// [s] the budget (`set-precheck-budget` only)
+    #[serde(default)]
+    pub budget_s: Option<f64>,
+}
+
+/// The telecommands a scenario can send.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CommandKind {
+    /// clear a latched Safe
+    ClearSafeLatch,
+    /// go to Safe, latched
+    AbortToSafe,
+    /// hold in Standby
+    HoldStandby,
+    /// end the hold
+    ArmDetumble,
+    /// set the pre-check's budget (`budget_s`)
+    SetPrecheckBudget,
+}
+
+impl CommandSpec {
+    /// The controller's telecommand.
+    pub fn telecommand(&self) -> tst_controller::Telecommand {
+        use tst_controller::Telecommand as T;
+        match self.kind {
+            CommandKind::ClearSafeLatch => T::ClearSafeLatch,
+            CommandKind::AbortToSafe => T::AbortToSafe,
+            CommandKind::HoldStandby => T::HoldStandby,
+            CommandKind::ArmDetumble => T::ArmDetumble,
+            CommandKind::SetPrecheckBudget => T::SetPrecheckBudget {
+                budget_s: self.budget_s.unwrap_or(f64::NAN) as f32,
+            },
         }
     }
 }

@@ -9,7 +9,8 @@ use tst_hal::field::{self, FieldError};
 
 use super::error::ScenarioError;
 use super::schema::{
-    ControllerSection, Dispersions, FaultKind, FaultSpec, Sampling, ScenarioFile, WinchSection,
+    CommandKind, CommandSpec, ControllerSection, Dispersions, FaultKind, FaultSpec, Sampling,
+    ScenarioFile, WinchSection,
 };
 
 type R<T> = Result<T, ScenarioError>;
@@ -266,6 +267,7 @@ pub fn validate(f: &ScenarioFile) -> R<()> {
         controller(c, w)?;
     }
     faults(&f.faults, f.duration_s)?;
+    commands(&f.commands, f.duration_s)?;
     if let Some(d) = &f.dispersions {
         dispersions(d)?;
     }
@@ -318,6 +320,38 @@ fn controller(c: &ControllerSection, w: &WinchSection) -> R<()> {
             field::require("", l <= w.max_length_m, "longer than the winch maximum"),
             format_args!(", {l} m > winch.max_length_m = {} m", w.max_length_m),
         )?;
+    }
+    Ok(())
+}
+
+/// The `[[commands]]` entries (`commands[0].t_s`).
+fn commands(commands: &[CommandSpec], duration_s: f64) -> R<()> {
+    for (k, c) in commands.iter().enumerate() {
+        let path = |name: &str| format!("commands[{k}].{name}");
+        at(
+            &path("t_s"),
+            field::in_range("", c.t_s, 0.0, duration_s),
+            format_args!(" [0, duration_s], got {}", c.t_s),
+        )?;
+        let wants_budget = c.kind == CommandKind::SetPrecheckBudget;
+        match c.budget_s {
+            // the controller checks the range (and refuses, reported): a scenario may send
+            // a budget it refuses, never a non-finite one
+            Some(b) if wants_budget => {
+                finite(&path("budget_s"), b)?;
+            }
+            None if wants_budget => require(
+                &path("budget_s"),
+                false,
+                "required for kind set-precheck-budget",
+            )?,
+            Some(_) => require(
+                &path("budget_s"),
+                false,
+                "only for kind set-precheck-budget",
+            )?,
+            None => {}
+        }
     }
     Ok(())
 }

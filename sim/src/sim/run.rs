@@ -11,7 +11,7 @@ use crate::faults::FaultInjector;
 use crate::flight::{flight_computer, ControllerBelief, FlightComputer, TickError};
 use crate::integrate::{IntegrationError, Stats};
 use crate::model::{Commands, Model, State, StateVec};
-use crate::scenario::Scenario;
+use crate::scenario::{CommandSpec, Scenario};
 use crate::telemetry::Row;
 use crate::truth::Truth;
 
@@ -48,6 +48,8 @@ pub struct Decision {
     pub est_j: [f64; 6],
     /// [-] the supervisor's active faults (none without a controller)
     pub faults: tst_controller::FaultFlags,
+    /// [-] the telecommand this tick carried and its result, as names (empty: none)
+    pub command: (&'static str, &'static str),
 }
 
 /// The true debris attitude and inertial rate of the truth sample `truth` taken at the
@@ -76,6 +78,10 @@ pub struct Simulation {
     flight: Option<Box<dyn FlightComputer>>,
     last_outputs: Option<tst_controller::Outputs>,
     faults: FaultInjector,
+    /// the scenario's telecommands, by time
+    commands: Vec<CommandSpec>,
+    /// the next of them to send
+    next_command: usize,
     /// [m] the tug-side offset command (an actuated tug offset holds a constant one)
     tug_offset_cmd_m: [f64; 2],
     /// what the controller believes (none without a controller)
@@ -138,6 +144,12 @@ impl Simulation {
             flight,
             last_outputs: None,
             faults: scenario.fault_injector(options.seed),
+            commands: {
+                let mut c = scenario.file.commands.clone();
+                c.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+                c
+            },
+            next_command: 0,
             tug_offset_cmd_m: scenario
                 .file
                 .tug
@@ -209,8 +221,16 @@ impl Simulation {
                 est_q2: [f64::NAN; 4],
                 est_j: [f64::NAN; 6],
                 faults: Default::default(),
+                command: ("", ""),
             });
         };
+        // the next telecommand due rides on this tick (one per tick)
+        if let Some(c) = self.commands.get(self.next_command) {
+            if c.t_s <= self.t + 1e-9 {
+                runner.command(c.telecommand());
+                self.next_command += 1;
+            }
+        }
         // every flight computer is handed the truth; only the oracle reads it
         let out = match runner.tick_with_truth(debris) {
             Ok(o) => o,
@@ -236,6 +256,10 @@ impl Simulation {
                 [j[0], j[1], j[2], s[0], s[1], s[2]].map(f64::from)
             },
             faults: out.telemetry.faults,
+            command: out
+                .telemetry
+                .command
+                .map_or(("", ""), |a| (a.command.as_str(), a.result_str())),
         })
     }
 
@@ -320,6 +344,8 @@ impl Simulation {
             e2_y: m.e_b2.y,
             e2_z: m.e_b2.z,
             faults: d.faults,
+            command: d.command.0,
+            command_result: d.command.1,
         };
         self.tick += 1;
         if self.tick <= self.n_ticks {

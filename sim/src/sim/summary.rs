@@ -94,6 +94,31 @@ pub struct Summary {
     /// what the flight controller believed about the plant, and whether that is the
     /// truth the run simulated (`plant_known`); null without a controller (`hold`)
     pub controller_belief: Option<ControllerBelief>,
+    /// the telecommands the flight controller received, in order, with its answers
+    pub commands: Vec<CommandRecord>,
+}
+
+/// A telecommand the flight controller received, and its answer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CommandRecord {
+    /// [s] the tick that carried it
+    pub t_s: f64,
+    /// [-] the command (kebab-case)
+    pub command: String,
+    /// [-] `accepted` or why it was refused (kebab-case)
+    pub result: String,
+}
+
+/// The telecommands of `rows`, with their answers.
+pub fn commands(rows: &[Row]) -> Vec<CommandRecord> {
+    rows.iter()
+        .filter(|r| !r.command.is_empty())
+        .map(|r| CommandRecord {
+            t_s: r.t,
+            command: r.command.to_string(),
+            result: r.command_result.to_string(),
+        })
+        .collect()
 }
 
 /// [s] each fault raised in `rows` and the time it was first raised.
@@ -226,6 +251,7 @@ impl Summary {
             events: stats.events,
             final_mode: last.mode.to_string(),
             faults: first_faults(rows),
+            commands: commands(rows),
             controller_belief: opts
                 .policy
                 .offset_enabled()

@@ -124,6 +124,10 @@ impl FlightComputer for Recorder {
         }
         Ok(out)
     }
+
+    fn command(&mut self, command: tst_controller::Telecommand) {
+        self.runner.command(command);
+    }
 }
 
 /// Record `ticks` ticks of the shipped scenario `name` under `policy` (panics when the
