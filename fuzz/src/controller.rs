@@ -27,7 +27,7 @@
 
 use tst_controller::{Controller, Inputs, Outputs, WriteErrors};
 use tst_testkit::hostile::inputs::{
-    tracks, Clock, Corruption, Held, Stamp, Value, POSE_LAG_US, SPECIAL, TICK_US,
+    telecommand, tracks, Clock, Corruption, Held, Stamp, Value, POSE_LAG_US, SPECIAL, TICK_US,
 };
 
 use crate::check::{check_tick, same_bits};
@@ -71,6 +71,10 @@ pub fn decode_tick(tape: &mut Tape, b: u8) -> Op {
     let mut repeat = 0;
     if b & 0x08 != 0 {
         c.read_errors = tape.u8();
+        // bit 7 (no device): a telecommand comes with the tick
+        if c.read_errors & 0x80 != 0 {
+            c.command = Some(telecommand(tape.u8(), tape.u32()));
+        }
     }
     if b & 0x10 != 0 {
         c.flags = tape.u16();

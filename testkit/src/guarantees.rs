@@ -53,7 +53,7 @@ pub fn check_tick(c: &Config, prev: &Outputs, out: &Outputs) -> Result<(), Strin
 
 /// Every floating-point number of the telemetry record, by name (a test below keeps the
 /// list complete against the record's `Serialize` output).
-pub fn telemetry_numbers(t: &Telemetry) -> [(&'static str, &[f32]); 44] {
+pub fn telemetry_numbers(t: &Telemetry) -> [(&'static str, &[f32]); 45] {
     use core::slice::from_ref as one;
     let p = &t.precheck;
     [
@@ -119,6 +119,16 @@ pub fn telemetry_numbers(t: &Telemetry) -> [(&'static str, &[f32]); 44] {
         ),
         ("precheck.limit_value_si", one(&p.limit_value_si)),
         ("precheck.limit_bound_si", one(&p.limit_bound_si)),
+        (
+            "command.budget_s",
+            match &t.command {
+                Some(tst_controller::CommandAck {
+                    command: tst_controller::Telecommand::SetPrecheckBudget { budget_s },
+                    ..
+                }) => one(budget_s),
+                _ => &[],
+            },
+        ),
     ]
 }
 
@@ -148,10 +158,19 @@ mod tests {
 
     #[test]
     fn the_number_list_covers_every_float_of_the_telemetry_record() {
-        let t = Telemetry::default();
-        let listed: usize = telemetry_numbers(&t).iter().map(|(_, v)| v.len()).sum();
-        let serialised = serde_json::to_value(t).map(|v| float_leaves(&v));
-        assert_eq!(Ok(listed), serialised.map_err(|e| e.to_string()));
+        // with no telecommand, and with the one that carries a number
+        let with_budget = Telemetry {
+            command: Some(tst_controller::CommandAck {
+                command: tst_controller::Telecommand::SetPrecheckBudget { budget_s: 5.0 },
+                refused: None,
+            }),
+            ..Telemetry::default()
+        };
+        for t in [Telemetry::default(), with_budget] {
+            let listed: usize = telemetry_numbers(&t).iter().map(|(_, v)| v.len()).sum();
+            let serialised = serde_json::to_value(t).map(|v| float_leaves(&v));
+            assert_eq!(Ok(listed), serialised.map_err(|e| e.to_string()));
+        }
     }
 
     #[test]

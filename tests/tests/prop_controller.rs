@@ -27,8 +27,8 @@ use tst_controller::{Inputs, Outputs, WriteErrors};
 use tst_hal::ErrorKind;
 use tst_testkit::guarantees::check_tick;
 use tst_testkit::hostile::inputs::{
-    tracks, Clock, Corruption, Held, Stamp, Value, N_FIELDS, N_HELD, POSE_LAG_US, SNAP_TICKS,
-    SPECIAL, TICK_US, TRACK_TICKS,
+    telecommand, tracks, Clock, Corruption, Held, Stamp, Value, N_FIELDS, N_HELD, POSE_LAG_US,
+    SNAP_TICKS, SPECIAL, TICK_US, TRACK_TICKS,
 };
 
 // The recorded runs to start from and the corruptions: `tst_testkit::hostile::inputs`, shared
@@ -118,12 +118,16 @@ fn tick() -> impl Strategy<Value = Tick> {
             proptest::option::weighted(0.05, held()),
             proptest::option::weighted(0.05, pose_lag()),
             prop_oneof![15 => Just(0u8), 1 => 1..=64u8],
+            proptest::option::weighted(
+                0.05,
+                (any::<u8>(), any::<u32>()).prop_map(|(sel, bits)| telecommand(sel, bits)),
+            ),
         ),
     )
         .prop_map(
             |(
                 (clean_before, clock, read_errors, flags, values, stamps),
-                (write_errors, held, pose_lag_us, repeat),
+                (write_errors, held, pose_lag_us, repeat, command),
             )| Tick {
                 clean_before,
                 clock,
@@ -135,6 +139,7 @@ fn tick() -> impl Strategy<Value = Tick> {
                     write_errors,
                     held,
                     pose_lag_us,
+                    command,
                 },
                 repeat,
             },

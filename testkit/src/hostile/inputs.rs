@@ -335,6 +335,27 @@ pub struct Corruption {
     /// [µs] the pose stream lags by this much (applied by [`Track::corrupted`]: the sample
     /// of that long ago, its timestamp that much older)
     pub pose_lag_us: Option<u32>,
+    /// an operator's telecommand sent with the tick (issue 20), allowed or not
+    pub command: Option<tst_controller::Telecommand>,
+}
+
+/// The telecommand `sel` picks (wrapping at 6): each kind, and `SetPrecheckBudget` both
+/// with the raw bits `bits` as its budget (NaN, infinities, subnormals, out of range) and
+/// with a budget inside the allowed range.
+pub fn telecommand(sel: u8, bits: u32) -> tst_controller::Telecommand {
+    use tst_controller::Telecommand as T;
+    match sel % 6 {
+        0 => T::ClearSafeLatch,
+        1 => T::AbortToSafe,
+        2 => T::HoldStandby,
+        3 => T::ArmDetumble,
+        4 => T::SetPrecheckBudget {
+            budget_s: f32::from_bits(bits),
+        },
+        _ => T::SetPrecheckBudget {
+            budget_s: 1.0 + (bits % 3600) as f32,
+        },
+    }
 }
 
 /// A corrupted held-command report ([`tst_controller::WriteReport`]).
@@ -409,6 +430,9 @@ impl Corruption {
                 let x = held_value(i, *k);
                 *x = v.of(*x);
             }
+        }
+        if self.command.is_some() {
+            i.command = self.command;
         }
     }
 }
