@@ -12,8 +12,8 @@ use nalgebra::Vector3;
 use tst_controller::{precheck, Params, PrecheckReport, NEVER_S};
 use tst_sim::flight::{controller_config, Policy};
 use tst_sim::precheck_plan::{
-    parse_values, robust_verdict, run_envelope, Corner, Envelope, Grid, Plane, Prediction,
-    DEFAULT_DIRECTIONS, DEFAULT_RATES, HOLD_S,
+    parse_values, robust_verdict, run_envelope, Corner, Envelope, Grid, Plane, Planner, PlantSet,
+    Prediction, DEFAULT_DIRECTIONS, DEFAULT_RATES, HOLD_S,
 };
 use tst_sim::scenario::Scenario;
 use tst_sim::sim::{RunOptions, Simulation};
@@ -443,6 +443,7 @@ fn envelope_without_simulation_predicts_every_cell_and_draws_the_map() {
         jobs: Some(1),
         plants: None,
         prediction: Prediction::Belief,
+        plant_set: PlantSet::default(),
     };
     let r = run_envelope(&e, &()).unwrap();
     assert_eq!(r.meta.budget_s, 120.0, "the flight controller's budget");
@@ -477,6 +478,7 @@ fn the_envelope_does_not_depend_on_the_number_of_threads() {
         jobs: Some(jobs),
         plants: None,
         prediction: Prediction::Belief,
+        plant_set: PlantSet::default(),
     };
     let one = run_envelope(&mk(1), &()).unwrap();
     let two = run_envelope(&mk(2), &()).unwrap();
@@ -500,6 +502,7 @@ fn plants_envelope(jobs: usize, plants: usize) -> Envelope {
         jobs: Some(jobs),
         plants: Some(plants),
         prediction: Prediction::Robust,
+        plant_set: PlantSet::default(),
     }
 }
 
@@ -588,7 +591,10 @@ fn plants_without_dispersions_are_refused() {
 #[test]
 fn the_robust_verdict_is_the_worst_of_the_belief_and_the_64_corners() {
     let s = load("tumbling.toml");
-    let r = robust_verdict(&s, Policy::OffsetReel, None).unwrap();
+    let r = Planner::with_set(&s, Policy::OffsetReel, None, PlantSet::Corners)
+        .unwrap()
+        .robust_verdict(&s);
+    assert_eq!(r.set, PlantSet::Corners);
     assert!(r.dispersed);
     assert_eq!(r.corners.len(), 65);
     assert_eq!(r.corners[0].corner, Corner::BELIEF);
@@ -660,6 +666,61 @@ fn the_robust_verdict_is_the_worst_of_the_belief_and_the_64_corners() {
     assert_eq!(plain.within_budget, plain.belief.within_budget());
 }
 
+/// The default robust verdict: the belief and 59 plants drawn uniformly from the box (each
+/// factor inside `1 ± fraction`, spread over it, the same plants every time), "yes" only
+/// when all say yes; its yes bounds the share of missing plants by 1 − 0.05^(1/59) at 95 %
+/// confidence (the exact binomial bound: 0.95^59 < 0.05 < 0.951^59).
+#[test]
+fn the_default_robust_verdict_is_over_59_plants_drawn_from_the_box() {
+    let s = load("tumbling.toml");
+    let r = robust_verdict(&s, Policy::OffsetReel, None).unwrap();
+    assert_eq!(r.set, PlantSet::Sampled { plants: 59 });
+    assert_eq!(r.corners.len(), 60);
+    assert_eq!(r.corners[0].corner, Corner::BELIEF);
+    assert_eq!(
+        r.within_budget,
+        r.corners.iter().all(|c| c.verdict.within_budget())
+    );
+    let d = s.file.dispersions.clone().unwrap();
+    let drawn: Vec<Corner> = r.corners[1..].iter().map(|c| c.corner).collect();
+    assert_eq!(drawn, Corner::sampled(&d, 59), "reproducible");
+    assert_ne!(drawn[0], drawn[1]);
+    let factors = |f: &dyn Fn(&Corner) -> f64| drawn.iter().map(f).collect::<Vec<f64>>();
+    for (name, frac, xs) in [
+        ("J_xx", d.inertia_fraction, factors(&|c| c.inertia[0])),
+        ("J_zz", d.inertia_fraction, factors(&|c| c.inertia[2])),
+        ("thrust", d.thrust_fraction, factors(&|c| c.thrust)),
+        ("travel", d.offset_travel_fraction, factors(&|c| c.travel)),
+        ("EA", d.tether_stiffness_fraction, factors(&|c| c.ea)),
+    ] {
+        let (lo, hi) = xs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        assert!(lo >= 1.0 - frac && hi <= 1.0 + frac, "{name}: {lo}..{hi}");
+        // 59 uniform draws leave less than 10 % of the interval uncovered at either end
+        // (probability 2 × 0.9^59 ≈ 0.4 % for one factor, and the seed is fixed)
+        assert!(
+            lo < 1.0 - 0.8 * frac && hi > 1.0 + 0.8 * frac,
+            "{name}: {lo}..{hi}"
+        );
+    }
+    let p = PlantSet::default().miss_bound_95().unwrap();
+    assert!(0.95f64.powi(59) < 0.05 && 0.951f64.powi(59) > 0.05);
+    assert!(p > 0.049 && p < 0.05, "{p}");
+    assert_eq!(PlantSet::Corners.miss_bound_95(), None);
+    assert!(matches!(
+        Planner::with_set(
+            &s,
+            Policy::OffsetReel,
+            None,
+            PlantSet::Sampled { plants: 0 }
+        ),
+        Err(tst_sim::precheck_plan::PlanError::Samples)
+    ));
+}
+
 /// `tst-sim precheck`: the robust verdict, the worst plant and the belief's verdict beside
 /// it (text and JSON); `--belief-only` the belief's alone, as before.
 #[test]
@@ -686,12 +747,21 @@ fn precheck_prints_the_robust_verdict_and_the_worst_plant() {
         .unwrap()))
     .unwrap();
     let r = &v["robust"];
-    assert_eq!(r["plants"], 65);
+    assert_eq!(r["plants"], 60, "the belief and 59 sampled plants");
     assert!(
         r["within_budget"].is_boolean() && r["worst_plant"].is_string(),
         "{r}"
     );
-    assert_eq!(r["corners"].as_array().unwrap().len(), 65);
+    assert_eq!(r["corners"].as_array().unwrap().len(), 60);
+    let c: serde_json::Value = serde_json::from_str(&ok(&tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("tumbling.toml"))
+        .args(["--json", "--corners"])
+        .output()
+        .unwrap()))
+    .unwrap();
+    assert_eq!(c["robust"]["plants"], 65, "the belief and the 64 corners");
+    assert_eq!(c["robust"]["set"], "corners");
     let b: serde_json::Value = serde_json::from_str(&ok(&tst_sim()
         .args(["precheck"])
         .arg(scenario_path("tumbling.toml"))

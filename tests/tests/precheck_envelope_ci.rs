@@ -6,15 +6,16 @@
 //!   own pre-check);
 //! - on 2 dispersed plants per cell drawn from the scenario's `[dispersions]` (the cell's
 //!   rate kept), the controller configured from the belief, predicted with the robust
-//!   verdict (worst case over the corners of the declared box); a cell's loop says yes only
+//!   verdict (over 59 plants drawn from the declared box, the default set); a cell's loop says yes only
 //!   when both plants make it.
 //!
 //! Each must have no false yes (a pre-check yes where the loop misses the 120 s budget or
 //! violates a constraint: tension in [2, 500] N after 10 s, separation ≥ 10 m), and on the
 //! own plant the loop must keep the tension in [2, 500] N after 10 s in every cell up to
-//! 24 deg/s, whatever the verdict, and the pre-check must say yes in every cell up to 12 deg/s (the robust verdict
-//! answers for the worst corner of the box, which at 12 deg/s is slower than the budget:
-//! docs/precheck.md §6). 28 cells × 3 runs of 180 s per
+//! 24 deg/s, whatever the verdict; the pre-check must say yes in every cell up to 12 deg/s
+//! on the own plant and, over the sampled set, on the dispersed plants. The worst case over
+//! the 64 corners (`--corners`) is checked for no false yes only: its worst corner is slower
+//! than the budget at 12 deg/s (docs/precheck.md §6). 28 cells × 5 runs of 180 s per
 //! scenario: a few seconds in the test profile (opt-level 2), with or without `--release`.
 //!
 //! `cargo test -p tst-tests --test precheck_envelope_ci -- --nocapture` prints the table of
@@ -22,7 +23,7 @@
 
 use tst_sim::flight::Policy;
 use tst_sim::precheck_plan::{
-    cells_table, run_envelope, Envelope, EnvelopeResult, Grid, Prediction,
+    cells_table, run_envelope, Envelope, EnvelopeResult, Grid, PlantSet, Prediction,
 };
 use tst_testkit::load;
 
@@ -33,7 +34,7 @@ const YES_UP_TO_DEG_S: f64 = 12.0;
 /// after 10 s (issue 19; Taut where the pre-check refuses)
 const TAUT_UP_TO_DEG_S: f64 = 24.0;
 
-fn envelope(scenario: &str, plants: Option<usize>) -> EnvelopeResult {
+fn envelope(scenario: &str, plants: Option<usize>, plant_set: PlantSet) -> EnvelopeResult {
     let e = Envelope {
         scenario: load(scenario),
         policy: Policy::OffsetReel,
@@ -52,15 +53,18 @@ fn envelope(scenario: &str, plants: Option<usize>) -> EnvelopeResult {
         } else {
             Prediction::Belief
         },
+        plant_set,
     };
     run_envelope(&e, &()).unwrap_or_else(|err| panic!("{scenario}: {err}"))
 }
 
-fn check(scenario: &str, plants: Option<usize>) {
-    let r = envelope(scenario, plants);
+fn check(scenario: &str, plants: Option<usize>, plant_set: PlantSet) {
+    let r = envelope(scenario, plants, plant_set);
     let what = format!(
         "{scenario}, {}",
-        plants.map_or("own plant".to_string(), |n| format!("{n} dispersed plants"))
+        plants.map_or("own plant".to_string(), |n| format!(
+            "{n} dispersed plants, robust verdict over {plant_set:?}"
+        ))
     );
     let c = r.confusion().expect("simulated");
     println!("{what}: {c:?}, per row {:?}", r.row_confusion());
@@ -88,6 +92,19 @@ fn check(scenario: &str, plants: Option<usize>) {
         false_yes.join("\n")
     );
     assert_eq!(c.yes_no, 0, "{what}: {c:?}");
+    if plant_set == PlantSet::Corners {
+        return;
+    }
+    let no_at_low: Vec<(f64, f64)> = r
+        .cells
+        .iter()
+        .filter(|c| c.rate_deg_s <= YES_UP_TO_DEG_S && !c.predicted_within_budget)
+        .map(|c| (c.rate_deg_s, c.direction_deg))
+        .collect();
+    assert!(
+        no_at_low.is_empty(),
+        "{what}: the pre-check says no at or below {YES_UP_TO_DEG_S} deg/s in {no_at_low:?}"
+    );
     if plants.is_some() {
         return;
     }
@@ -101,34 +118,26 @@ fn check(scenario: &str, plants: Option<usize>) {
         slack.is_empty(),
         "{what}: the tension left [2, 500] N after 10 s at or below {TAUT_UP_TO_DEG_S} deg/s in {slack:?}"
     );
-    let no_at_low: Vec<(f64, f64)> = r
-        .cells
-        .iter()
-        .filter(|c| c.rate_deg_s <= YES_UP_TO_DEG_S && !c.predicted_within_budget)
-        .map(|c| (c.rate_deg_s, c.direction_deg))
-        .collect();
-    assert!(
-        no_at_low.is_empty(),
-        "{what}: the pre-check says no at or below {YES_UP_TO_DEG_S} deg/s in {no_at_low:?}"
-    );
 }
 
 #[test]
 fn the_coarse_envelope_of_detumble_has_no_false_yes_and_says_yes_up_to_12_deg_s() {
-    check("detumble.toml", None);
+    check("detumble.toml", None, PlantSet::default());
 }
 
 #[test]
 fn the_coarse_envelope_of_tumbling_has_no_false_yes_and_says_yes_up_to_12_deg_s() {
-    check("tumbling.toml", None);
+    check("tumbling.toml", None, PlantSet::default());
 }
 
 #[test]
 fn the_coarse_envelope_of_detumble_on_dispersed_plants_has_no_false_yes_for_the_robust_verdict() {
-    check("detumble.toml", Some(2));
+    check("detumble.toml", Some(2), PlantSet::default());
+    check("detumble.toml", Some(2), PlantSet::Corners);
 }
 
 #[test]
 fn the_coarse_envelope_of_tumbling_on_dispersed_plants_has_no_false_yes_for_the_robust_verdict() {
-    check("tumbling.toml", Some(2));
+    check("tumbling.toml", Some(2), PlantSet::default());
+    check("tumbling.toml", Some(2), PlantSet::Corners);
 }

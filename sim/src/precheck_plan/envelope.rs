@@ -12,7 +12,7 @@ use crate::sim::{RunOptions, Simulation};
 
 use super::error::PlanError;
 use super::grid::Grid;
-use super::verdict::Planner;
+use super::verdict::{Planner, PlantSet};
 
 /// [s] how long a simulated run continues past the budget: a stabilization counts when it
 /// holds from its start to the end of the run, so one declared at the budget has held
@@ -49,6 +49,8 @@ pub struct Envelope {
     pub plants: Option<usize>,
     /// which verdict predicts the cells
     pub prediction: Prediction,
+    /// with the robust prediction: the plants of the declared uncertainty it answers for
+    pub plant_set: PlantSet,
 }
 
 /// Which verdict an envelope predicts its cells with.
@@ -58,8 +60,9 @@ pub enum Prediction {
     /// the belief alone: the controller's own pre-check ([`verdict`](crate::precheck_plan::verdict()))
     #[default]
     Belief,
-    /// the worst case over the declared uncertainty ([`Planner::robust_verdict`]; the
-    /// belief's where the scenario declares no `[dispersions]`)
+    /// the verdict over the declared uncertainty ([`Planner::robust_verdict`], over the
+    /// envelope's [`PlantSet`]; the belief's where the scenario declares no
+    /// `[dispersions]`)
     Robust,
 }
 
@@ -234,6 +237,9 @@ pub struct EnvelopeMeta {
     pub plants: Option<usize>,
     /// which verdict predicts the cells
     pub prediction: Prediction,
+    /// with the robust prediction: the plants of the declared uncertainty it answers for
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plant_set: Option<PlantSet>,
 }
 
 /// Agreement of the pre-check with the closed loop over the simulated cells (or rows).
@@ -529,7 +535,7 @@ pub fn run_envelope(e: &Envelope, progress: &dyn Progress) -> Result<EnvelopeRes
     if e.plants == Some(0) {
         return Err(PlanError::Plants);
     }
-    let planner = Planner::new(&e.scenario, e.policy, e.budget_s)?;
+    let planner = Planner::with_set(&e.scenario, e.policy, e.budget_s, e.plant_set)?;
     let budget_s = planner.budget_s();
     let base = planner.belief_verdict(&e.scenario);
     let plane = Plane::new(base.e_b2, e.scenario.file.debris.initial_rate_deg_s);
@@ -544,6 +550,7 @@ pub fn run_envelope(e: &Envelope, progress: &dyn Progress) -> Result<EnvelopeRes
         scenario_cell: plane.cell_of(e.scenario.file.debris.initial_rate_deg_s),
         plants: e.plants,
         prediction: e.prediction,
+        plant_set: (e.prediction == Prediction::Robust).then_some(e.plant_set),
     };
     let plants: Vec<Option<u32>> = match e.plants {
         Some(n) if e.simulate => (1..=n as u32).map(Some).collect(),

@@ -21,6 +21,9 @@ pub enum PlanError {
     /// Zero dispersed plants per cell were asked for.
     #[error("--plants must be at least 1")]
     Plants,
+    /// A sampled plant set of zero plants was asked for.
+    #[error("--samples must be at least 1")]
+    Samples,
     /// The time budget is not a positive, finite number of seconds.
     #[error("the time budget must be a positive, finite number of seconds, got {0}")]
     Budget(f64),

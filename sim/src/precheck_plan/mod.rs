@@ -4,8 +4,8 @@
 //! direction), set beside the closed loop's outcome on the same cells.
 //!
 //! - `verdict`: [`verdict`] (and [`verdict_text`]), the pre-check of one initial state for
-//!   the belief; [`robust_verdict`] (and [`robust_text`]), the worst case over the corners
-//!   of the declared `[dispersions]` ([`Corner`]); [`Planner`], both made once for a
+//!   the belief; [`robust_verdict`] (and [`robust_text`]), over plants of the declared
+//!   `[dispersions]` ([`PlantSet`]: sampled, or the corners for the worst case; [`Corner`]); [`Planner`], both made once for a
 //!   scenario and its cells;
 //! - `grid`: [`Grid`] and the lists it is written as ([`parse_values`]);
 //! - `envelope`: [`run_envelope`], in parallel, with a [`Progress`] hook;
@@ -32,5 +32,5 @@ pub use files::{cells_table, write_envelope};
 pub use grid::{parse_values, Grid, DEFAULT_DIRECTIONS, DEFAULT_RATES, MAX_VALUES};
 pub use verdict::{
     budget_of, limit_text, plant_line, robust_text, robust_verdict, verdict, verdict_text, Corner,
-    CornerVerdict, Planner, RobustVerdict, Verdict,
+    CornerVerdict, Planner, PlantSet, RobustVerdict, Verdict, SAMPLE_SEED,
 };

@@ -4,7 +4,9 @@
 use std::fmt::Write as _;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use serde::Serialize;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 use tst_controller::{
     precheck_approaching, Config, ConfigError, Params, PrecheckLimit, PrecheckParams,
     PrecheckReport, NEVER_S,
@@ -185,7 +187,8 @@ pub fn verdict(
 }
 
 /// The pre-check's verdict over the declared uncertainty of `scenario` (its
-/// `[dispersions]`), see [`Planner::robust_verdict`].
+/// `[dispersions]`) with the default plant set ([`PlantSet::default`]: 59 sampled
+/// plants), see [`Planner::robust_verdict`].
 ///
 /// ```
 /// use tst_sim::flight::Policy;
@@ -193,8 +196,8 @@ pub fn verdict(
 /// use tst_sim::scenario::Scenario;
 /// let s = Scenario::load(std::path::Path::new("../scenarios/detumble.toml"))?;
 /// let r = robust_verdict(&s, Policy::OffsetReel, None)?;
-/// assert_eq!(r.corners.len(), 65); // the belief and the 64 corners of the box
-/// assert!(r.belief.within_budget());
+/// assert_eq!(r.corners.len(), 60); // the belief and 59 plants drawn from the box
+/// assert!(r.belief.within_budget() && r.within_budget);
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn robust_verdict(
@@ -204,6 +207,63 @@ pub fn robust_verdict(
 ) -> Result<RobustVerdict, PlanError> {
     Ok(Planner::new(scenario, policy, budget_s)?.robust_verdict(scenario))
 }
+
+/// Which plants of the declared uncertainty the robust verdict answers for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantSet {
+    /// the 2⁶ = 64 corners of the `[dispersions]` box: the worst case. A "yes" holds for
+    /// every plant of the box (as far as the per-plant pre-check does), and is refused
+    /// wherever one corner misses, however unlikely that corner is.
+    Corners,
+    /// `plants` plants drawn uniformly from the box, as a Monte Carlo campaign draws them
+    /// (each factor `1 + u·fraction`, `u` uniform in [−1, 1]), from a fixed seed: a stated
+    /// probability. A "yes" (every drawn plant within) bounds the share of the box's
+    /// plants that miss by `1 − 0.05^(1/plants)` at 95 % confidence (exact binomial;
+    /// 5.0 % for 59 plants, Wilks' 95/95 number).
+    Sampled {
+        /// [-] plants drawn (the belief comes on top)
+        plants: u32,
+    },
+}
+
+impl Default for PlantSet {
+    /// 59 sampled plants: "at least 95 % of the declared plants stabilize within the
+    /// budget, at 95 % confidence" where every one of them is predicted to.
+    fn default() -> Self {
+        PlantSet::Sampled { plants: 59 }
+    }
+}
+
+impl PlantSet {
+    /// [-] a one-sided upper bound at 95 % confidence on the share of the box's plants
+    /// that miss, when every one of the set's plants is within (`None` for the corners:
+    /// the worst case, no probability).
+    pub fn miss_bound_95(&self) -> Option<f64> {
+        match *self {
+            PlantSet::Corners => None,
+            PlantSet::Sampled { plants } => {
+                Some(1.0 - 0.05f64.powf(1.0 / f64::from(plants.max(1))))
+            }
+        }
+    }
+
+    /// The set as a person reads it: "the 64 corners of [dispersions]" or "59 plants drawn
+    /// uniformly from [dispersions] (seed 19)".
+    pub fn label(&self) -> String {
+        match *self {
+            PlantSet::Corners => "the 64 corners of [dispersions] (worst case)".into(),
+            PlantSet::Sampled { plants } => {
+                format!("{plants} plants drawn uniformly from [dispersions] (seed {SAMPLE_SEED})")
+            }
+        }
+    }
+}
+
+/// [-] seed of the sampled plant set: fixed, so a scenario's verdict is reproducible and
+/// every cell of an envelope is judged against the same plants (and never against the
+/// plants an envelope or a campaign flies, which come from their own seeds and stream).
+pub const SAMPLE_SEED: u64 = 19;
 
 /// A plant of the declared uncertainty: the factor each plant quantity the pre-check uses
 /// is given against the belief. The corners of the dispersion box have each factor at
@@ -247,6 +307,27 @@ impl Corner {
                     travel: pm(d.offset_travel_fraction, b(4)),
                     ea: pm(d.tether_stiffness_fraction, b(5)),
                 }
+            })
+            .collect()
+    }
+
+    /// `n` plants drawn uniformly from the box `d` declares, from [`SAMPLE_SEED`]: each
+    /// principal moment, the thrust, the travel and EA scaled by `1 + u·fraction` with `u`
+    /// uniform in [−1, 1], drawn in that order (the products of inertia kept, as at the
+    /// corners; the sensor noise and the rate are not pre-check inputs of the plant).
+    pub fn sampled(d: &Dispersions, n: u32) -> Vec<Corner> {
+        let mut rng = ChaCha8Rng::seed_from_u64(SAMPLE_SEED);
+        let mut u = |f: f64| 1.0 + f * (2.0 * rng.random::<f64>() - 1.0);
+        (0..n)
+            .map(|_| Corner {
+                inertia: [
+                    u(d.inertia_fraction),
+                    u(d.inertia_fraction),
+                    u(d.inertia_fraction),
+                ],
+                thrust: u(d.thrust_fraction),
+                travel: u(d.offset_travel_fraction),
+                ea: u(d.tether_stiffness_fraction),
             })
             .collect()
     }
@@ -301,13 +382,16 @@ pub struct CornerVerdict {
     pub verdict: Verdict,
 }
 
-/// The verdict over the declared uncertainty: the worst case over the belief and the 64
-/// corners of the `[dispersions]` box of the plant quantities the pre-check uses.
+/// The verdict over the declared uncertainty: over the belief and the plants of the
+/// `[dispersions]` box ([`PlantSet`]: its corners, or plants drawn from it) of the plant
+/// quantities the pre-check uses.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RobustVerdict {
+    /// which plants of the box the verdict answers for
+    pub set: PlantSet,
     /// the verdict of the belief alone (the controller's configuration)
     pub belief: Verdict,
-    /// the belief first, then the corners of the box (only the belief without
+    /// the belief first, then the plants of the set (only the belief without
     /// `[dispersions]`)
     pub corners: Vec<CornerVerdict>,
     /// index into `corners` of the worst plant: the first with the longest predicted time
@@ -339,9 +423,10 @@ impl RobustVerdict {
 #[derive(Debug, Clone)]
 pub struct Planner {
     policy: Policy,
+    set: PlantSet,
     budget_s: f64,
     belief: Params,
-    /// the corners of the box and their parameters (empty without `[dispersions]`)
+    /// the plants of the set and their parameters (empty without `[dispersions]`)
     corners: Vec<(Corner, PrecheckParams)>,
 }
 
@@ -354,6 +439,19 @@ impl Planner {
         policy: Policy,
         budget_s: Option<f64>,
     ) -> Result<Planner, PlanError> {
+        Planner::with_set(scenario, policy, budget_s, PlantSet::default())
+    }
+
+    /// As [`Planner::new`], the robust verdict over the plant set `set`.
+    pub fn with_set(
+        scenario: &Scenario,
+        policy: Policy,
+        budget_s: Option<f64>,
+        set: PlantSet,
+    ) -> Result<Planner, PlanError> {
+        if set == (PlantSet::Sampled { plants: 0 }) {
+            return Err(PlanError::Samples);
+        }
         let config = config_of(scenario, policy)?;
         let belief = Params::new(&config).map_err(PlanError::ControllerConfig)?;
         let budget_s = match budget_s {
@@ -363,17 +461,21 @@ impl Planner {
         };
         let corners = match &scenario.file.dispersions {
             None => Vec::new(),
-            Some(d) => Corner::corners(d)
-                .into_iter()
-                .map(|c| {
-                    corner_params(&config, &belief, &c)
-                        .map(|p| (c, p))
-                        .map_err(PlanError::ControllerConfig)
-                })
-                .collect::<Result<_, _>>()?,
+            Some(d) => match set {
+                PlantSet::Corners => Corner::corners(d),
+                PlantSet::Sampled { plants } => Corner::sampled(d, plants),
+            }
+            .into_iter()
+            .map(|c| {
+                corner_params(&config, &belief, &c)
+                    .map(|p| (c, p))
+                    .map_err(PlanError::ControllerConfig)
+            })
+            .collect::<Result<_, _>>()?,
         };
         Ok(Planner {
             policy,
+            set,
             budget_s,
             belief,
             corners,
@@ -398,12 +500,13 @@ impl Planner {
     }
 
     /// The robust verdict on the initial state of `scenario`: the pre-check of the belief
-    /// and of each of the 64 corners of the declared dispersion box (each principal debris
-    /// moment ×(1 ± `inertia_fraction`), products of inertia unchanged; thrust ×(1 ±
+    /// and of each plant of the set, taken from the declared dispersion box (each principal
+    /// debris moment ×(1 ± `inertia_fraction`), products of inertia unchanged; thrust ×(1 ±
     /// `thrust_fraction`); offset travel ×(1 ± `offset_travel_fraction`); EA ×(1 ±
-    /// `tether_stiffness_fraction`)), each with its own sustained tension; "yes" only when
-    /// every one says yes. The box is centred on the belief. Without `[dispersions]` it is
-    /// the belief's verdict.
+    /// `tether_stiffness_fraction`)): its 64 corners, or plants drawn uniformly from it
+    /// ([`PlantSet`]), each with its own sustained tension; "yes" only when every one says
+    /// yes. The box is centred on the belief. Without `[dispersions]` it is the belief's
+    /// verdict.
     pub fn robust_verdict(&self, scenario: &Scenario) -> RobustVerdict {
         let inputs = Inputs::of(scenario);
         let lever = anchor_lever_m(scenario);
@@ -437,6 +540,7 @@ impl Planner {
             }
         }
         RobustVerdict {
+            set: self.set,
             belief: corners[0].verdict,
             within_budget: corners.iter().all(|c| c.verdict.within_budget()),
             worst,
@@ -550,13 +654,28 @@ pub fn robust_text(scenario: &str, r: &RobustVerdict) -> String {
             &mut s,
             "ROBUST VERDICT",
             format!(
-                "{} for {} ({} of {} plants within: the belief and the 64 corners of [dispersions], products of inertia unchanged)",
+                "{} for {} ({} of {} plants within: the belief and {}, products of inertia unchanged)",
                 yes(r.within_budget),
-                if r.within_budget { "every plant" } else { "some plant" },
+                match (r.set, r.within_budget) {
+                    (PlantSet::Corners, true) => "every plant of the box",
+                    (PlantSet::Sampled { .. }, true) => "every sampled plant",
+                    (_, false) => "some plant",
+                },
                 r.plants_within_budget(),
-                r.corners.len()
+                r.corners.len(),
+                r.set.label()
             ),
         );
+        if let (Some(p), true) = (r.set.miss_bound_95(), r.within_budget) {
+            line(
+                &mut s,
+                "what the yes says",
+                format!(
+                    "at most {:.1} % of the plants [dispersions] allows miss the budget, at 95 % confidence (given the per-plant pre-check; `--corners` for the worst case)",
+                    100.0 * p
+                ),
+            );
+        }
         let w = r.worst();
         line(
             &mut s,

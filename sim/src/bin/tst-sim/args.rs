@@ -283,10 +283,23 @@ pub struct PrecheckArgs {
     /// the cells are predicted with the robust verdict (unless --belief-only)
     #[arg(long, value_name = "N", requires = "simulate")]
     pub plants: Option<usize>,
-    /// with --envelope: predict the cells with the robust verdict (worst case over the
-    /// corners of [dispersions]) also without --plants
+    /// with --envelope: predict the cells with the robust verdict (over plants of the
+    /// declared [dispersions]) also without --plants
     #[arg(long, requires = "envelope", conflicts_with = "belief_only")]
     pub robust: bool,
+    /// the robust verdict over the 64 corners of [dispersions] (the worst case: a yes
+    /// holds for every plant of the box) instead of plants drawn from it
+    #[arg(long, conflicts_with_all = ["belief_only", "samples"])]
+    pub corners: bool,
+    /// the robust verdict over N plants drawn uniformly from [dispersions] (a yes: at
+    /// most 1 − 0.05^(1/N) of the box's plants miss, at 95 % confidence)
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 59,
+        conflicts_with = "belief_only"
+    )]
+    pub samples: u32,
     /// the verdict of the belief alone (the controller's own pre-check), without the
     /// worst case over the declared [dispersions]
     #[arg(long)]

@@ -9,8 +9,8 @@ use indicatif::ProgressBar;
 use serde::Serialize;
 use tst_sim::flight::Policy;
 use tst_sim::precheck_plan::{
-    cells_table, robust_verdict, run_envelope, verdict, verdict_text, write_envelope, Cell,
-    Confusion, Envelope, EnvelopeResult, Grid, Prediction, Progress, RobustVerdict, Verdict,
+    cells_table, run_envelope, verdict, verdict_text, write_envelope, Cell, Confusion, Envelope,
+    EnvelopeResult, Grid, Planner, PlantSet, Prediction, Progress, RobustVerdict, Verdict,
     DEFAULT_DIRECTIONS, DEFAULT_RATES,
 };
 use tst_sim::scenario::Scenario;
@@ -66,6 +66,12 @@ struct VerdictJson<'a> {
 /// The robust verdict in `--json`.
 #[derive(Serialize)]
 struct RobustJson<'a> {
+    /// which plants of the box: "corners", or {"sampled": {"plants": N}}
+    set: PlantSet,
+    /// [-] with a sampled set and a yes: the share of the box's plants that may miss, at
+    /// 95 % confidence
+    #[serde(skip_serializing_if = "Option::is_none")]
+    miss_bound_95: Option<f64>,
     /// [-] every plant of the declared uncertainty stabilizes within the budget
     within_budget: bool,
     /// [-] the scenario declares `[dispersions]`
@@ -91,6 +97,8 @@ struct CornerLine {
 impl<'a> RobustJson<'a> {
     fn of(r: &'a RobustVerdict) -> Self {
         RobustJson {
+            set: r.set,
+            miss_bound_95: r.set.miss_bound_95().filter(|_| r.within_budget),
             within_budget: r.within_budget,
             dispersed: r.dispersed,
             plants: r.corners.len(),
@@ -120,6 +128,15 @@ struct EnvelopeJson<'a> {
     files: &'a [PathBuf],
 }
 
+/// The plant set of the robust verdict `a` asks for.
+fn plant_set(a: &PrecheckArgs) -> PlantSet {
+    if a.corners {
+        PlantSet::Corners
+    } else {
+        PlantSet::Sampled { plants: a.samples }
+    }
+}
+
 /// Run `tst-sim precheck`.
 pub fn precheck(a: &PrecheckArgs) -> Outcome {
     let scenario = Scenario::load(&a.scenario)?;
@@ -141,7 +158,7 @@ pub fn precheck(a: &PrecheckArgs) -> Outcome {
         }
         return Ok(());
     }
-    let r = robust_verdict(&scenario, policy, a.budget)?;
+    let r = Planner::with_set(&scenario, policy, a.budget, plant_set(a))?.robust_verdict(&scenario);
     if a.json {
         let j = VerdictJson {
             scenario: scenario.name(),
@@ -184,6 +201,7 @@ fn envelope(a: &PrecheckArgs, scenario: Scenario, policy: Policy) -> Outcome {
         } else {
             Prediction::Belief
         },
+        plant_set: plant_set(a),
     };
     let progress = Bar {
         show: a.simulate && !a.quiet,
@@ -223,9 +241,9 @@ fn envelope(a: &PrecheckArgs, scenario: Scenario, policy: Policy) -> Outcome {
     // one row per cell and plant: a cell counted once, at its first plant
     let first = |c: &Cell| c.plant.is_none_or(|p| p == 1);
     let cells = count(&first);
-    let predicted = match m.prediction {
-        Prediction::Belief => "pre-check",
-        Prediction::Robust => "robust pre-check (worst case over [dispersions])",
+    let predicted = match (m.prediction, m.plant_set) {
+        (Prediction::Robust, Some(set)) => format!("robust pre-check (over {})", set.label()),
+        _ => "pre-check".to_string(),
     };
     outln!(
         "  {predicted}: within the budget in {} of {cells} cells",
