@@ -1,9 +1,13 @@
 //! Benchmarks of the truth simulator on the scenario of record (`scenarios/detumble.toml`):
 //! the full model's right-hand side, one RK4 step, one adaptive step, one controller
-//! `step` on the host, and the whole 900 s run with the controller in the loop.
+//! `step` on the host, the whole 900 s run with the controller in the loop, and a Monte
+//! Carlo campaign of the tumbling case (runs per second, one thread).
 //!
 //! `cargo bench -p tst-sim --bench sim` (single thread; figures in `docs/performance.md`).
-//! Compare against a saved baseline with `-- --save-baseline NAME` / `-- --baseline NAME`.
+//! Compare against a saved baseline with `-- --save-baseline NAME` / `-- --baseline NAME`;
+//! the committed baseline (`sim/benches/baseline/`, docs/performance.md) is restored with
+//! `bash sim/benches/baseline/restore.sh`, then `-- --baseline committed`. Wall times vary on
+//! a shared machine: `.ci/instructions` prints the instruction counts, which do not.
 
 use std::cell::RefCell;
 use std::hint::black_box;
@@ -17,6 +21,7 @@ use tst_sim::flight::Policy;
 use tst_sim::flight::{controller_config, runner, FlightComputer, SimRunner, TickError};
 use tst_sim::integrate::{AdaptiveConfig, DormandPrince, OdeSystem, Rk4};
 use tst_sim::model::{Model, StateVec};
+use tst_sim::montecarlo::{run_campaign, Campaign};
 use tst_sim::scenario::Scenario;
 use tst_sim::sim::{RunOptions, SimError, Simulation};
 
@@ -187,5 +192,44 @@ fn bench_scenario(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_model, bench_controller, bench_scenario);
+fn bench_campaign(c: &mut Criterion) {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/tumbling.toml");
+    let s = match Scenario::load(&p) {
+        Ok(s) => s,
+        Err(e) => panic!("{}: {e}", p.display()),
+    };
+    let out = std::env::temp_dir().join(format!("tst-bench-campaign-{}", std::process::id()));
+    let runs = 4;
+    let campaign = Campaign {
+        scenario: s,
+        policy: Policy::OffsetReel,
+        runs,
+        seed: 5,
+        jobs: Some(1),
+        shard: None,
+        out: out.clone(),
+        plots: false,
+    };
+    let mut g = c.benchmark_group("campaign");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(15));
+    // runs per iteration: criterion's "elem/s" is runs per second on one thread
+    g.throughput(Throughput::Elements(runs));
+    g.bench_function("tumbling_4_runs_1_thread", |b| {
+        b.iter(|| match run_campaign(&campaign, &()) {
+            Ok(r) => r.len(),
+            Err(e) => panic!("{e}"),
+        })
+    });
+    g.finish();
+    let _ = std::fs::remove_dir_all(out);
+}
+
+criterion_group!(
+    benches,
+    bench_model,
+    bench_controller,
+    bench_scenario,
+    bench_campaign
+);
 criterion_main!(benches);
