@@ -721,6 +721,38 @@ fn the_default_robust_verdict_is_over_59_plants_drawn_from_the_box() {
     ));
 }
 
+/// A slender debris (J_xx 400 against 1500 and 1500 kg·m²): the corners whose inertia is not
+/// physical (a moment above the sum of the others) are left out and the draws that are not
+/// are drawn again, so the robust verdict exists for either set.
+#[test]
+fn the_robust_verdict_leaves_out_plants_whose_inertia_is_not_physical() {
+    let s = load("plants/slender.toml");
+    let j = controller_config(&s, true).debris_inertia_b2_kg_m2;
+    let physical = |c: &Corner| {
+        let m = |k: usize| f64::from(j[k][k]) * c.inertia[k];
+        let (a, b, c) = (m(0), m(1), m(2));
+        a <= b + c && b <= a + c && c <= a + b
+    };
+    let corners = Planner::with_set(&s, Policy::OffsetReel, None, PlantSet::Corners)
+        .unwrap()
+        .robust_verdict(&s);
+    let d = s.file.dispersions.clone().unwrap();
+    let expected: Vec<Corner> = Corner::corners(&d).into_iter().filter(physical).collect();
+    assert!(expected.len() < 64, "slender has non-physical corners");
+    assert_eq!(
+        corners.corners[1..]
+            .iter()
+            .map(|c| c.corner)
+            .collect::<Vec<_>>(),
+        expected
+    );
+    let sampled = robust_verdict(&s, Policy::OffsetReel, None).unwrap();
+    assert_eq!(sampled.corners.len(), 60);
+    assert!(sampled.corners.iter().all(|c| physical(&c.corner)));
+    let text = tst_sim::precheck_plan::robust_text("slender", &corners);
+    assert!(text.contains("non-physical inertia left out"), "{text}");
+}
+
 /// `tst-sim precheck`: the robust verdict, the worst plant and the belief's verdict beside
 /// it (text and JSON); `--belief-only` the belief's alone, as before.
 #[test]

@@ -316,10 +316,20 @@ impl Corner {
     /// uniform in [−1, 1], drawn in that order (the products of inertia kept, as at the
     /// corners; the sensor noise and the rate are not pre-check inputs of the plant).
     pub fn sampled(d: &Dispersions, n: u32) -> Vec<Corner> {
+        Corner::sampled_where(d, n, |_| true)
+    }
+
+    /// As [`Corner::sampled`], keeping only the draws `keep` accepts (the next draw of the
+    /// same stream replaces a refused one), at most 100 draws per plant kept.
+    pub fn sampled_where(d: &Dispersions, n: u32, keep: impl Fn(&Corner) -> bool) -> Vec<Corner> {
         let mut rng = ChaCha8Rng::seed_from_u64(SAMPLE_SEED);
         let mut u = |f: f64| 1.0 + f * (2.0 * rng.random::<f64>() - 1.0);
-        (0..n)
-            .map(|_| Corner {
+        let mut out = Vec::with_capacity(n as usize);
+        for _ in 0..100 * u64::from(n) {
+            if out.len() == n as usize {
+                break;
+            }
+            let c = Corner {
                 inertia: [
                     u(d.inertia_fraction),
                     u(d.inertia_fraction),
@@ -328,8 +338,12 @@ impl Corner {
                 thrust: u(d.thrust_fraction),
                 travel: u(d.offset_travel_fraction),
                 ea: u(d.tether_stiffness_fraction),
-            })
-            .collect()
+            };
+            if keep(&c) {
+                out.push(c);
+            }
+        }
+        out
     }
 
     /// The plant as a person reads it: "inertia ×(1.2, 1.2, 0.8), thrust ×0.9, travel
@@ -459,11 +473,21 @@ impl Planner {
             Some(b) => return Err(PlanError::Budget(b)),
             None => f64::from(belief.precheck().budget_s()),
         };
+        // a plant whose inertia is not physical (a slender body's small moment scaled up
+        // past the sum of the others) does not exist: a corner is left out, a draw is
+        // drawn again, as a Monte Carlo run's is
+        let physical = |c: &Corner| {
+            let mut j = config.debris_inertia_b2_kg_m2;
+            for (k, f) in c.inertia.iter().enumerate() {
+                j[k][k] *= *f as f32;
+            }
+            tst_hal::field::inertia("debris inertia", j).is_ok()
+        };
         let corners = match &scenario.file.dispersions {
             None => Vec::new(),
             Some(d) => match set {
-                PlantSet::Corners => Corner::corners(d),
-                PlantSet::Sampled { plants } => Corner::sampled(d, plants),
+                PlantSet::Corners => Corner::corners(d).into_iter().filter(physical).collect(),
+                PlantSet::Sampled { plants } => Corner::sampled_where(d, plants, physical),
             }
             .into_iter()
             .map(|c| {
@@ -663,7 +687,14 @@ pub fn robust_text(scenario: &str, r: &RobustVerdict) -> String {
                 },
                 r.plants_within_budget(),
                 r.corners.len(),
-                r.set.label()
+                match r.set {
+                    PlantSet::Corners if r.corners.len() < 65 => format!(
+                        "{}; {} corners with a non-physical inertia left out",
+                        r.set.label(),
+                        65 - r.corners.len()
+                    ),
+                    _ => r.set.label(),
+                }
             ),
         );
         if let (Some(p), true) = (r.set.miss_bound_95(), r.within_budget) {
