@@ -23,5 +23,5 @@ start=$(date +%s)
 "$venv/bin/python" -m pip install --quiet --no-build-isolation --force-reinstall --no-deps ./python
 echo "python: wheel built and installed in $(( $(date +%s) - start )) s"
 "$venv/bin/python" -c "import tst, Basilisk; print('tst', tst.__file__); print('Basilisk', Basilisk.__file__)"
-cd python
-"$venv/bin/python" -m pytest tests -q -rs
+# from the repository root: python/ itself on sys.path would shadow the installed package
+"$venv/bin/python" -m pytest python/tests -q -rs

@@ -14,7 +14,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList};
 use pythonize::{pythonize, Depythonizer};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -95,6 +95,51 @@ fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<
             PyTypeError::new_err(text)
         }
     })
+}
+
+/// Python's own truthiness would read `"yes"` as a bool and `True` as a number: check that
+/// every bool of `template` (a serialised default of the type) is given as a Python bool
+/// and every number as a Python int or float, at the same path.
+fn check_kinds(obj: &Bound<'_, PyAny>, template: &serde_json::Value, at: &str) -> PyResult<()> {
+    use serde_json::Value;
+    match template {
+        Value::Bool(_) => {
+            if !obj.is_instance_of::<PyBool>() {
+                return Err(PyTypeError::new_err(format!(
+                    "{at}: expected a bool, got {}",
+                    obj.get_type().name()?
+                )));
+            }
+        }
+        Value::Number(_) => {
+            if obj.is_instance_of::<PyBool>()
+                || !(obj.is_instance_of::<PyInt>() || obj.is_instance_of::<PyFloat>())
+            {
+                return Err(PyTypeError::new_err(format!(
+                    "{at}: expected a number, got {}",
+                    obj.get_type().name()?
+                )));
+            }
+        }
+        Value::Object(fields) => {
+            if let Ok(d) = obj.cast::<PyDict>() {
+                for (k, t) in fields {
+                    if let Some(v) = d.get_item(k)? {
+                        check_kinds(&v, t, &format!("{at}.{k}"))?;
+                    }
+                }
+            }
+        }
+        Value::Array(items) => {
+            if let Ok(l) = obj.cast::<PyList>() {
+                for (i, (v, t)) in l.iter().zip(items).enumerate() {
+                    check_kinds(&v, t, &format!("{at}[{i}]"))?;
+                }
+            }
+        }
+        Value::Null | Value::String(_) => {}
+    }
+    Ok(())
 }
 
 fn parse_policy(p: &str) -> PyResult<Policy> {
@@ -486,7 +531,11 @@ fn field_of(e: &tst_controller::ConfigError) -> (String, String) {
 
 /// The configuration a `Controller` is made from: a `Scenario` (the configuration `tst-sim
 /// run` flies for it) or a dict of `Config` fields over the scenario-of-record defaults.
-fn config_from(py: Python<'_>, config: &Bound<'_, PyAny>, offset_enabled: bool) -> PyResult<Config> {
+fn config_from(
+    py: Python<'_>,
+    config: &Bound<'_, PyAny>,
+    offset_enabled: bool,
+) -> PyResult<Config> {
     if let Ok(s) = config.cast::<Scenario>() {
         return Ok(controller_config(&s.get().inner, offset_enabled));
     }
@@ -504,6 +553,7 @@ fn config_from(py: Python<'_>, config: &Bound<'_, PyAny>, offset_enabled: bool) 
     let serde_json::Value::Object(mut base) = base else {
         return Err(PyRuntimeError::new_err("config: default is not a record"));
     };
+    base.insert("offset_enabled".into(), offset_enabled.into());
     for (k, v) in d.iter() {
         let key: String = k
             .extract()
@@ -535,7 +585,11 @@ struct Controller {
 impl Controller {
     #[new]
     #[pyo3(signature = (config = None, offset_enabled = true))]
-    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, offset_enabled: bool) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        config: Option<&Bound<'_, PyAny>>,
+        offset_enabled: bool,
+    ) -> PyResult<Self> {
         let cfg = match config {
             Some(c) => config_from(py, c, offset_enabled)?,
             None => {
@@ -555,6 +609,8 @@ impl Controller {
     /// required; see `default_inputs()`); returns the `Outputs` as a dict
     /// (`reel_rate_cmd_m_s`, `offset_cmd_u_m`, `offset_cmd_v_m`, `mode`, `telemetry`).
     fn step(&mut self, py: Python<'_>, inputs: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        let template = serde_json::to_value(Inputs::default()).map_err(sim_err)?;
+        check_kinds(inputs, &template, "inputs")?;
         let inp: Inputs = from_py(inputs, "inputs")?;
         let out: Outputs = self.inner.step(&inp);
         to_py(py, &out)
@@ -663,7 +719,9 @@ impl Sensors {
             .chain(t.offset_m.iter())
             .all(|x| x.is_finite());
         if !finite || t.t_s < 0.0 {
-            return Err(PyValueError::new_err("truth: every value must be finite (t_s >= 0)"));
+            return Err(PyValueError::new_err(
+                "truth: every value must be finite (t_s >= 0)",
+            ));
         }
         let sample = TruthSample {
             t_s: t.t_s,

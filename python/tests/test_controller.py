@@ -126,6 +126,8 @@ def test_config_dict_and_errors():
     assert c.config["tick_s"] == pytest.approx(0.1)
     assert tst.Controller().config["offset_enabled"] is True
     assert tst.Controller(offset_enabled=False).config["offset_enabled"] is False
+    assert tst.Controller({"tick_s": 0.1}, offset_enabled=False).config["offset_enabled"] is False
+    assert tst.Controller({"offset_enabled": False}).config["offset_enabled"] is False
     with pytest.raises(tst.ConfigError) as e:
         tst.Controller({"tick_s": -1.0})
     assert e.value.field == "tick_s"
