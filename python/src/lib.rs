@@ -14,7 +14,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
 use pythonize::{pythonize, Depythonizer};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -23,7 +23,7 @@ use tst_controller::{Config, Controller as RsController, Inputs, Outputs, WriteR
 use tst_sim::devices::{Bench, Devices, TruthSample};
 use tst_sim::flight::{controller_config, ctl_devices, Policy, SimCtlDevices};
 use tst_sim::montecarlo::{run_campaign, Campaign, CampaignSummary, Progress, RunRecord};
-use tst_sim::precheck_plan::{robust_verdict, verdict};
+use tst_sim::precheck_plan::{robust_verdict, verdict, Corner, CornerVerdict, Verdict};
 use tst_sim::scenario::{IntegratorKind, Scenario as RsScenario, ScenarioError as RsScenarioError};
 use tst_sim::sim::{RunOptions, RunOutput, Simulation};
 use tst_sim::telemetry::{self, Row};
@@ -73,6 +73,13 @@ fn to_py<T: Serialize + ?Sized>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {
     pythonize(py, v)
         .map(|b| b.unbind())
         .map_err(|e| PyValueError::new_err(format!("cannot convert to Python: {e}")))
+}
+
+/// `v` as `json.loads` reads its JSON text: what the command line writes in its `.json`
+/// files (arrays as lists, `f32` fields as their shortest decimal, NaN as None).
+fn to_py_json<T: Serialize + ?Sized>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {
+    let text = serde_json::to_string(v).map_err(sim_err)?;
+    Ok(py.import("json")?.call_method1("loads", (text,))?.unbind())
 }
 
 /// Deserialise a Python object into `T`, naming the offending field in the error
@@ -131,9 +138,9 @@ fn check_kinds(obj: &Bound<'_, PyAny>, template: &serde_json::Value, at: &str) -
             }
         }
         Value::Array(items) => {
-            if let Ok(l) = obj.cast::<PyList>() {
-                for (i, (v, t)) in l.iter().zip(items).enumerate() {
-                    check_kinds(&v, t, &format!("{at}[{i}]"))?;
+            if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+                for (i, (v, t)) in obj.try_iter()?.zip(items).enumerate() {
+                    check_kinds(&v?, t, &format!("{at}[{i}]"))?;
                 }
             }
         }
@@ -264,14 +271,14 @@ impl Scenario {
 
     /// The scenario file as a dict (every section, as validated).
     fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        to_py(py, &self.inner.file)
+        to_py_json(py, &self.inner.file)
     }
 
     /// The flight controller's configuration for this scenario (what `tst-sim run` flies),
     /// a dict of `tst_controller::Config` fields. `offset_enabled=False` is reel-only.
     #[pyo3(signature = (offset_enabled = true))]
     fn controller_config(&self, py: Python<'_>, offset_enabled: bool) -> PyResult<Py<PyAny>> {
-        to_py(py, &controller_config(&self.inner, offset_enabled))
+        to_py_json(py, &controller_config(&self.inner, offset_enabled))
     }
 
     fn __repr__(&self) -> String {
@@ -312,7 +319,7 @@ impl RunResult {
     /// The run's summary: the fields of `summary.json`, as a dict.
     #[getter]
     fn summary(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        to_py(py, &self.output.summary)
+        to_py_json(py, &self.output.summary)
     }
 
     /// [-] number of telemetry rows.
@@ -469,7 +476,7 @@ fn montecarlo(
         w.serialize(r).map_err(sim_err)?;
     }
     let table = csv_columns(py, &w.into_inner().map_err(sim_err)?)?;
-    let summary = to_py(py, &CampaignSummary::of(&meta, &recs))?;
+    let summary = to_py_json(py, &CampaignSummary::of(&meta, &recs))?;
     Ok((table, summary))
 }
 
@@ -487,42 +494,72 @@ fn precheck(
 ) -> PyResult<Py<PyAny>> {
     let policy = parse_policy(policy)?;
     let s = &scenario.inner;
-    let mut obj = serde_json::Map::new();
-    obj.insert("scenario".into(), s.name().into());
-    let (belief, robust_json) = if robust {
+    let text = if robust {
         let r = robust_verdict(s, policy, budget_s).map_err(sim_err)?;
-        let corners: Vec<serde_json::Value> = r
+        let corners: Vec<CornerLine> = r
             .corners
             .iter()
-            .map(|c| {
-                serde_json::json!({
-                    "corner": c.corner,
-                    "within_budget": c.verdict.within_budget(),
-                    "capturable": c.verdict.report.capturable,
-                    "time_to_stabilize_s": c.verdict.time_to_stabilize_s(),
-                })
+            .map(|c| CornerLine {
+                corner: c.corner,
+                within_budget: c.verdict.within_budget(),
+                capturable: c.verdict.report.capturable,
+                time_to_stabilize_s: c.verdict.time_to_stabilize_s(),
             })
             .collect();
-        let j = serde_json::json!({
-            "within_budget": r.within_budget,
-            "dispersed": r.dispersed,
-            "plants": r.corners.len(),
-            "plants_within_budget": r.plants_within_budget(),
-            "worst_plant": r.worst().corner.label(),
-            "worst": r.worst(),
-            "corners": corners,
-        });
-        (r.belief.clone(), Some(j))
+        let j = VerdictJson {
+            scenario: s.name(),
+            verdict: &r.belief,
+            robust: Some(RobustJson {
+                within_budget: r.within_budget,
+                dispersed: r.dispersed,
+                plants: r.corners.len(),
+                plants_within_budget: r.plants_within_budget(),
+                worst_plant: r.worst().corner.label(),
+                worst: r.worst(),
+                corners,
+            }),
+        };
+        serde_json::to_string(&j).map_err(sim_err)?
     } else {
-        (verdict(s, policy, budget_s).map_err(sim_err)?, None)
+        let v = verdict(s, policy, budget_s).map_err(sim_err)?;
+        let j = VerdictJson {
+            scenario: s.name(),
+            verdict: &v,
+            robust: None,
+        };
+        serde_json::to_string(&j).map_err(sim_err)?
     };
-    if let serde_json::Value::Object(m) = serde_json::to_value(&belief).map_err(sim_err)? {
-        obj.extend(m);
-    }
-    if let Some(j) = robust_json {
-        obj.insert("robust".into(), j);
-    }
-    to_py(py, &serde_json::Value::Object(obj))
+    Ok(py.import("json")?.call_method1("loads", (text,))?.unbind())
+}
+
+/// `tst-sim precheck --json`: the belief's verdict, and the robust one beside it (the
+/// same fields as the command line's, serialised the same way).
+#[derive(Serialize)]
+struct VerdictJson<'a> {
+    scenario: &'a str,
+    #[serde(flatten)]
+    verdict: &'a Verdict,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robust: Option<RobustJson<'a>>,
+}
+
+#[derive(Serialize)]
+struct RobustJson<'a> {
+    within_budget: bool,
+    dispersed: bool,
+    plants: usize,
+    plants_within_budget: usize,
+    worst_plant: String,
+    worst: &'a CornerVerdict,
+    corners: Vec<CornerLine>,
+}
+
+#[derive(Serialize)]
+struct CornerLine {
+    corner: Corner,
+    within_budget: bool,
+    capturable: bool,
+    time_to_stabilize_s: Option<f64>,
 }
 
 fn field_of(e: &tst_controller::ConfigError) -> (String, String) {
@@ -624,7 +661,7 @@ impl Controller {
     /// The configuration in force, as a dict of `Config` fields.
     #[getter]
     fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        to_py(py, &self.config)
+        to_py_json(py, &self.config)
     }
 
     /// A template of `step`'s inputs: every key, with the default (zero, invalid) samples.
