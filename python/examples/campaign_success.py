@@ -2,10 +2,11 @@
 """A 100-run Monte Carlo campaign from Python, and its success rate over the initial rate.
 
 Notebook style: run it as a script, or paste the cells (`# %%`) into Jupyter. The campaign
-is the tumbling scenario (`scenarios/tumbling.toml`, (1, 12, -6) deg/s) with the initial
-rate's magnitude dispersed by ±60 % instead of its declared ±10 %, so that the campaign
-reaches past the edge of what the controller can stabilize; every other dispersion is the
-scenario's own. The flight controller is configured from the nominal scenario, as in
+is the tumbling scenario (`scenarios/tumbling.toml`, (1, 12, -6) deg/s) with its initial
+rate scaled by 1.5 (20.2 deg/s) and the rate's magnitude dispersed by ±60 % instead of its
+declared ±10 % (8–32 deg/s), so that the campaign reaches past the edge of what the
+controller can stabilize (README, "Known gaps": about 24–26 deg/s); every other dispersion
+is the scenario's own. The flight controller is configured from the nominal scenario, as in
 `tst-sim montecarlo`.
 
     python examples/campaign_success.py [--runs 100] [--seed 2718] [--out success.png]
@@ -23,6 +24,8 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 
 ap = argparse.ArgumentParser(description="success rate over the initial rate")
 ap.add_argument("--scenario", default=str(REPO / "scenarios" / "tumbling.toml"))
+ap.add_argument("--rate-scale", type=float, default=1.5,
+                help="factor on the scenario's initial rate")
 ap.add_argument("--rate-fraction", type=float, default=0.6,
                 help="initial rate magnitude dispersion (the scenario declares 0.1)")
 ap.add_argument("--runs", type=int, default=100)
@@ -31,12 +34,16 @@ ap.add_argument("--bins", type=int, default=8)
 ap.add_argument("--out", default="campaign_success.png")
 args = ap.parse_args()
 
-# %% the scenario, with a wider rate dispersion
+# %% the scenario, faster and with a wider rate dispersion
 text = pathlib.Path(args.scenario).read_text()
-lines = [
-    f"rate_magnitude_fraction = {args.rate_fraction}" if l.startswith("rate_magnitude_fraction") else l
-    for l in text.splitlines()
-]
+lines = []
+for line in text.splitlines():
+    if line.startswith("rate_magnitude_fraction"):
+        line = f"rate_magnitude_fraction = {args.rate_fraction}"
+    elif line.startswith("initial_rate_deg_s"):
+        rate = [float(x) * args.rate_scale for x in line.split("[")[1].split("]")[0].split(",")]
+        line = f"initial_rate_deg_s = {rate}"
+    lines.append(line)
 scenario = tst.Scenario.from_toml("\n".join(lines) + "\n")
 
 # %% the campaign (all cores; a progress line every 10 runs)
@@ -76,12 +83,12 @@ ax.bar(centres, share, width=width, color="tab:blue", alpha=0.7, label="success 
 ax.scatter(rate, np.where(ok, 102.0, -2.0), s=8, color="k", alpha=0.5,
            label="runs (top: success, bottom: failure)")
 for c, s, n in zip(centres, share, counts):
-    ax.annotate(f"n={n}", (c, s), ha="center", va="bottom", fontsize=7)
+    ax.annotate(f"n={n}", (c, max(s, 0.0) / 2 + 4), ha="center", va="center", fontsize=7)
 ax.set_xlabel("initial debris rate relative to O [deg/s]")
 ax.set_ylabel("success [%]")
 ax.set_ylim(-5, 110)
 ax.set_title(f"{scenario.name}: {summary['runs']}-run campaign, seed {args.seed}")
-ax.legend(loc="lower left", fontsize=8)
+ax.legend(loc="center left", fontsize=8)
 fig.tight_layout()
 fig.savefig(args.out, dpi=120)
 print(f"wrote {args.out}")
