@@ -10,6 +10,9 @@ the ``tst-sim`` command line computes for the same scenario, seed and policy.
 37.0
 """
 
+from importlib.metadata import PackageNotFoundError as _NotFound
+from importlib.metadata import version as _version
+
 from ._tst import (
     ConfigError,
     Controller,
@@ -22,6 +25,11 @@ from ._tst import (
     precheck,
     run,
 )
+
+try:
+    __version__ = _version("tst")
+except _NotFound:  # pragma: no cover - run from a source tree
+    __version__ = "0+unknown"
 
 __all__ = [
     "ConfigError",
