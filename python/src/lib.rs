@@ -23,7 +23,7 @@ use tst_controller::{Config, Controller as RsController, Inputs, Outputs, WriteR
 use tst_sim::devices::{Bench, Devices, TruthSample};
 use tst_sim::flight::{controller_config, ctl_devices, Policy, SimCtlDevices};
 use tst_sim::montecarlo::{run_campaign, Campaign, CampaignSummary, Progress, RunRecord};
-use tst_sim::precheck_plan::{robust_verdict, verdict, Corner, CornerVerdict, Verdict};
+use tst_sim::precheck_plan::{verdict, Corner, CornerVerdict, Planner, PlantSet, Verdict};
 use tst_sim::scenario::{IntegratorKind, Scenario as RsScenario, ScenarioError as RsScenarioError};
 use tst_sim::sim::{RunOptions, RunOutput, Simulation};
 use tst_sim::telemetry::{self, Row};
@@ -481,21 +481,32 @@ fn montecarlo(
 }
 
 /// The capability pre-check's verdict for the scenario's initial state, as `tst-sim
-/// precheck SCENARIO --json` prints it: the belief's verdict and, with `robust`, the worst
-/// case over the scenario's `[dispersions]` under `"robust"`.
+/// precheck SCENARIO --json [--corners | --samples N] [--budget S]` prints it: the belief's
+/// verdict and, with `robust`, the verdict over the scenario's `[dispersions]` under
+/// `"robust"` (by default over `samples` = 59 plants drawn from the box; `corners=True`:
+/// the worst case over its corners).
 #[pyfunction]
-#[pyo3(signature = (scenario, policy = "offset-reel", budget_s = None, robust = true))]
+#[pyo3(signature = (scenario, policy = "offset-reel", budget_s = None, robust = true, corners = false, samples = 59))]
 fn precheck(
     py: Python<'_>,
     scenario: &Scenario,
     policy: &str,
     budget_s: Option<f64>,
     robust: bool,
+    corners: bool,
+    samples: u32,
 ) -> PyResult<Py<PyAny>> {
     let policy = parse_policy(policy)?;
     let s = &scenario.inner;
     let text = if robust {
-        let r = robust_verdict(s, policy, budget_s).map_err(sim_err)?;
+        let set = if corners {
+            PlantSet::Corners
+        } else {
+            PlantSet::Sampled { plants: samples }
+        };
+        let r = Planner::with_set(s, policy, budget_s, set)
+            .map_err(sim_err)?
+            .robust_verdict(s);
         let corners: Vec<CornerLine> = r
             .corners
             .iter()
@@ -510,6 +521,8 @@ fn precheck(
             scenario: s.name(),
             verdict: &r.belief,
             robust: Some(RobustJson {
+                set: r.set,
+                miss_bound_95: r.set.miss_bound_95().filter(|_| r.within_budget),
                 within_budget: r.within_budget,
                 dispersed: r.dispersed,
                 plants: r.corners.len(),
@@ -545,6 +558,9 @@ struct VerdictJson<'a> {
 
 #[derive(Serialize)]
 struct RobustJson<'a> {
+    set: PlantSet,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    miss_bound_95: Option<f64>,
     within_budget: bool,
     dispersed: bool,
     plants: usize,

@@ -80,15 +80,31 @@ def test_policies_and_integrator(detumble_text):
         tst.run(s, integrator="euler")
 
 
-def test_precheck_equals_cli(tst_sim, detumble_path):
+@pytest.mark.parametrize(
+    "flags,kwargs",
+    [([], {}), (["--corners"], {"corners": True}), (["--samples", "8", "--budget", "90"], {"samples": 8, "budget_s": 90.0})],
+)
+def test_precheck_equals_cli(tst_sim, detumble_path, flags, kwargs):
     cli = json.loads(
         subprocess.run(
-            [str(tst_sim), "precheck", str(detumble_path), "--json"],
+            [str(tst_sim), "precheck", str(detumble_path), "--json", *flags],
             check=True, capture_output=True, text=True,
         ).stdout
     )
-    py = tst.precheck(tst.Scenario.load(str(detumble_path)))
+    py = tst.precheck(tst.Scenario.load(str(detumble_path)), **kwargs)
     assert py == cli
+
+
+def test_precheck_belief_only(tst_sim, detumble_path):
+    cli = json.loads(
+        subprocess.run(
+            [str(tst_sim), "precheck", str(detumble_path), "--json", "--belief-only"],
+            check=True, capture_output=True, text=True,
+        ).stdout
+    )
     belief = tst.precheck(tst.Scenario.load(str(detumble_path)), robust=False)
+    assert belief == cli
     assert "robust" not in belief
     assert belief["scenario"] == "detumble"
+    with pytest.raises(tst.SimulationError):
+        tst.precheck(tst.Scenario.load(str(detumble_path)), samples=0)

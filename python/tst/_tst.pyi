@@ -99,9 +99,12 @@ def precheck(
     policy: Policy = "offset-reel",
     budget_s: Optional[float] = None,
     robust: bool = True,
+    corners: bool = False,
+    samples: int = 59,
 ) -> Dict[str, Any]:
-    """The capability pre-check's verdict, as `tst-sim precheck SCENARIO --json` prints it
-    (with `robust`, the worst case over `[dispersions]` under `"robust"`)."""
+    """The capability pre-check's verdict, as `tst-sim precheck SCENARIO --json
+    [--corners | --samples N] [--budget S]` prints it (with `robust`, the verdict over
+    `[dispersions]` under `"robust"`: `samples` plants drawn from the box, or its corners)."""
 
 class Controller:
     """The flight controller (`tst_controller::Controller`).
