@@ -157,3 +157,56 @@ def test_sensors_refuse_bad_truth(scenario):
         s.sample({k: v for k, v in good.items() if k != "e_n"})
     with pytest.raises(TypeError):
         s.sample(dict(good, extra=1))
+
+
+def _leaves(d, path=()):
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _leaves(v, path + (k,))
+    elif isinstance(d, (list, tuple)):
+        for i, v in enumerate(d):
+            yield from _leaves(v, path + (i,))
+    else:
+        yield path
+
+
+def _set(d, path, value):
+    for p in path[:-1]:
+        d = d[p]
+    if isinstance(d, tuple):
+        raise TypeError
+    d[path[-1]] = value
+
+
+def test_random_hostile_inputs_never_crash(scenario):
+    """500 inputs, each with a few leaves replaced by anything: step raises TypeError or
+    ValueError, or returns finite outputs inside the limits; never a crash."""
+    import random
+
+    rng = random.Random(22)
+    junk = [None, "x", b"\x00", -1, 2**64, 2**63 - 1, math.nan, math.inf, -math.inf, 1e300,
+            -1e-300, True, [], {}, [1.0] * 7, {"a": 1}, 0.0, 1, 0.5]
+    c = tst.Controller(scenario)
+    template = tst.Controller.default_inputs()
+
+    def as_lists(x):
+        if isinstance(x, dict):
+            return {k: as_lists(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [as_lists(v) for v in x]
+        return x
+
+    paths = list(_leaves(as_lists(template)))
+    raised = 0
+    for k in range(500):
+        d = as_lists(template)
+        d["t_us"] = 100_000 * k
+        for path in rng.sample(paths, rng.randint(1, 4)):
+            _set(d, path, rng.choice(junk))
+        try:
+            out = c.step(d)
+        except (TypeError, ValueError):
+            raised += 1
+            continue
+        check_outputs(out)
+    assert 0 < raised < 500
