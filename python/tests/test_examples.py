@@ -13,9 +13,10 @@ HERE = pathlib.Path(__file__).resolve().parents[1]
 matplotlib = pytest.importorskip("matplotlib", reason="matplotlib is not installed")
 
 
-def test_readme_example(repo, tmp_path, monkeypatch):
-    text = (HERE / "README_SECTION.md").read_text()
-    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+def test_readme_example(repo, tst_sim, tmp_path, monkeypatch):
+    text = (repo / "README.md").read_text()
+    section = text[text.index("## From Python"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     assert len(code.strip().splitlines()) <= 10
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -24,9 +25,17 @@ def test_readme_example(repo, tmp_path, monkeypatch):
     out = tmp_path / "w_perp.png"
     monkeypatch.setattr(plt, "show", lambda: plt.savefig(out))
     env = {}
-    exec(compile(code, "README_SECTION.md", "exec"), env)
+    exec(compile(code, "README.md", "exec"), env)
     assert out.stat().st_size > 0
-    assert env["r"].summary["stabilization_time_s"] == 37.0
+    cli = tmp_path / "cli"
+    subprocess.run(
+        [str(tst_sim), "run", "scenarios/detumble.toml", "--quiet", "--no-plots", "--out", str(cli)],
+        check=True, cwd=repo,
+    )
+    import json
+
+    want = json.loads((cli / "summary.json").read_text())["stabilization_time_s"]
+    assert env["r"].summary["stabilization_time_s"] == want
     plt.close("all")
 
 
