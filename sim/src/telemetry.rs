@@ -151,3 +151,58 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<(), csv::Error> {
     w.flush()?;
     Ok(())
 }
+
+/// The lumped tether at one control tick (`tether.csv`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TetherRow {
+    /// [s] time
+    pub t: f64,
+    /// [N] tension of the segment at the tug (the telemetry's `tension`)
+    pub tension_tug_n: f64,
+    /// [N] tension of the segment at the debris
+    pub tension_debris_n: f64,
+    /// [N] largest segment tension
+    pub tension_max_n: f64,
+    /// [N] smallest segment tension
+    pub tension_min_n: f64,
+    /// [m] bead positions in `N`, tug to debris
+    pub beads_n_m: Vec<[f64; 3]>,
+}
+
+/// Write a lumped tether's rows as `tether.csv`: `t`, the tensions of the segments at the
+/// tug and the debris, the largest and smallest segment tension [N], then each bead's
+/// position in `N` [m], `b1_x, b1_y, b1_z, …` from the tug toward the debris.
+pub fn write_tether_csv(path: &Path, rows: &[TetherRow]) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_path(path)?;
+    let beads = rows.first().map_or(0, |r| r.beads_n_m.len());
+    let mut header: Vec<String> = [
+        "t",
+        "tension_tug",
+        "tension_debris",
+        "tension_max",
+        "tension_min",
+    ]
+    .map(String::from)
+    .to_vec();
+    for k in 1..=beads {
+        for c in ["x", "y", "z"] {
+            header.push(format!("b{k}_{c}"));
+        }
+    }
+    w.write_record(&header)?;
+    for r in rows {
+        let mut rec = vec![
+            r.t.to_string(),
+            r.tension_tug_n.to_string(),
+            r.tension_debris_n.to_string(),
+            r.tension_max_n.to_string(),
+            r.tension_min_n.to_string(),
+        ];
+        for b in &r.beads_n_m {
+            rec.extend(b.iter().map(f64::to_string));
+        }
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    Ok(())
+}

@@ -11,7 +11,10 @@
 use nalgebra::SVector;
 
 use crate::integrate::{IntegrationError, Integrator, Stats};
-use crate::model::{normalize_quaternions, Model, StateVec, ThrustParams};
+use crate::model::{
+    normalize_lumped_quaternions, normalize_quaternions, LumpedModel, Model, StateVec, TetherShape,
+    ThrustParams,
+};
 use crate::reduced::ReducedModel;
 
 /// What a simulation advances.
@@ -30,6 +33,16 @@ pub trait Truth {
     /// Integrate from `t0` to `t1` under the model's commands and discrete state,
     /// stopping at the thrust schedule's breakpoints on the way.
     fn advance(&mut self, t0: f64, t1: f64) -> Result<Stats, IntegrationError>;
+    /// The tether's shape and end loads when the truth gives the tether mass (a lumped
+    /// tether); `None` for a massless tether, whose ends see one force along one line.
+    fn tether_shape(&self) -> Option<TetherShape> {
+        None
+    }
+    /// [J] total energy of the lumped model's state (bodies, beads, strain, gravity);
+    /// `None` for the other truths.
+    fn lumped_energy_j(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Integrate `t0 → t1` in pieces that end at the thrust breakpoints of `thrust(s)`:
@@ -158,5 +171,78 @@ impl<M: ReducedModel<D>, const D: usize> Truth for ReducedTruth<M, D> {
         self.y_full = self.reduced.to_full(&self.y, t1);
         self.view.discrete = self.reduced.core().discrete;
         Ok(stats)
+    }
+}
+
+/// The full model with a lumped-mass tether ([`LumpedModel`]) of `(D − 32)/6` beads, its
+/// state and integrator. The loop sees its full model and the 32-component part of its
+/// state; the tether's shape comes through [`Truth::tether_shape`].
+#[derive(Debug, Clone)]
+pub struct LumpedTruth<const D: usize, const E: usize> {
+    lumped: LumpedModel<D, E>,
+    y: SVector<f64, D>,
+    /// the full model's part of `y`
+    y32: StateVec,
+    integrator: Integrator,
+}
+
+impl<const D: usize, const E: usize> LumpedTruth<D, E> {
+    /// `lumped` started from the full state `y32`, the beads on the straight line between
+    /// the anchors, the segment modes synchronised with it.
+    pub fn new(mut lumped: LumpedModel<D, E>, y32: &StateVec, integrator: Integrator) -> Self {
+        let y = lumped.state_from_full(y32);
+        lumped.sync_modes(&y);
+        Self {
+            lumped,
+            y,
+            y32: *y32,
+            integrator,
+        }
+    }
+
+    /// The lumped model.
+    pub fn lumped(&self) -> &LumpedModel<D, E> {
+        &self.lumped
+    }
+
+    /// The whole lumped state (bodies, winch, offsets, then the beads).
+    pub fn lumped_state(&self) -> &SVector<f64, D> {
+        &self.y
+    }
+}
+
+impl<const D: usize, const E: usize> Truth for LumpedTruth<D, E> {
+    fn model(&self) -> &Model {
+        &self.lumped.model
+    }
+    fn model_mut(&mut self) -> &mut Model {
+        &mut self.lumped.model
+    }
+    fn state(&self) -> &StateVec {
+        &self.y32
+    }
+    /// A perturbed body state moves the beads back onto the straight line between the
+    /// new anchors.
+    fn set_state(&mut self, _t: f64, y: StateVec) {
+        self.y = self.lumped.state_from_full(&y);
+        self.y32 = y;
+    }
+    fn advance(&mut self, t0: f64, t1: f64) -> Result<Stats, IntegrationError> {
+        let stats = by_thrust_pieces(
+            self,
+            |s| &s.lumped.model.params.thrust,
+            t0,
+            t1,
+            |s, a, b| s.integrator.advance(&mut s.lumped, a, &mut s.y, b),
+        )?;
+        normalize_lumped_quaternions(&mut self.y);
+        self.y32 = LumpedModel::<D, E>::bodies_state(&self.y);
+        Ok(stats)
+    }
+    fn tether_shape(&self) -> Option<TetherShape> {
+        Some(self.lumped.shape(&self.y))
+    }
+    fn lumped_energy_j(&self) -> Option<f64> {
+        Some(self.lumped.energy_j(&self.y))
     }
 }

@@ -177,6 +177,7 @@ fn the_per_tick_step_allocates_nothing_after_warm_up() {
                         start_s,
                         end_s,
                         thrust_n,
+                        end_thrust_n: None,
                     })
                     .to_vec();
             }

@@ -7,10 +7,14 @@
 
 mod frames;
 pub mod gravity;
+mod lumped;
 mod params;
 mod state;
 
 pub use frames::{nominal_q_ob, system_frame, OrbitalFrame};
+pub use lumped::{
+    bead_index, normalize_lumped_quaternions, LumpedModel, LumpedParams, TetherShape, MAX_BEADS,
+};
 pub use params::*;
 pub use state::*;
 
@@ -375,35 +379,50 @@ pub fn rot(q: &Quaternion<f64>) -> Matrix3<f64> {
         .into_inner()
 }
 
-impl OdeSystem<N_STATE, N_EVENTS> for Model {
-    fn begin(&mut self, _t: f64, y: &StateVec) {
-        self.sync_modes(y);
-    }
+/// The tether's loads on the two bodies at one instant, with the geometry they act through.
+pub(crate) struct BodyLoads<'a> {
+    /// [-] rotation B1 → N
+    pub r_nb1: &'a Matrix3<f64>,
+    /// [-] rotation B2 → N
+    pub r_nb2: &'a Matrix3<f64>,
+    /// [m] tug-side attachment point in `B1`
+    pub p1_b1_m: &'a Vector3<f64>,
+    /// [m] debris-side attachment point in `B2`
+    pub p2_b2_m: &'a Vector3<f64>,
+    /// [N] tether force on the tug at `P1`, in `N`
+    pub f1_n: Vector3<f64>,
+    /// [N] tether force on the debris at `P2`, in `N`
+    pub f2_n: Vector3<f64>,
+}
 
-    fn rhs(&self, t: f64, y: &StateVec) -> StateVec {
+impl Model {
+    /// Derivative of the 32-component body, winch and offset state under the tether
+    /// forces `loads` (gravity, gravity gradient, thrust, ADCS, Euler's equations, winch
+    /// and offset servos). Shared by the massless tether and the lumped one.
+    #[inline]
+    pub(crate) fn bodies_rhs(
+        &self,
+        t: f64,
+        s: &State,
+        q_nb1: &UnitQuaternion<f64>,
+        loads: &BodyLoads<'_>,
+        (off_rate, tug_off_rate): ([f64; 2], [f64; 2]),
+    ) -> StateVec {
         let p = &self.params;
-        // every quantity below is computed once per evaluation (the view, both
-        // normalised attitudes, the offset rates) and shared by the terms that need it
-        let s = State::view(y);
-        let q_nb1 = UnitQuaternion::from_quaternion(s.q1);
-        let q_nb2 = UnitQuaternion::from_quaternion(s.q2);
-        let (off_rate, tug_off_rate) = self.offset_rates(&s);
-        let k = self.kinematics_of(&s, &q_nb1, &q_nb2, (off_rate, tug_off_rate));
-        let f2_n = k.e_n * k.tension_n;
-        let f1_n = -f2_n;
+        let (f1_n, f2_n) = (loads.f1_n, loads.f2_n);
 
         // translation
-        let thrust_n = k.r_nb1 * p.thrust.axis_b1 * self.thrust_n(t);
+        let thrust_n = loads.r_nb1 * p.thrust.axis_b1 * self.thrust_n(t);
         let a1 = p.gravity.acceleration(&s.r1) + (f1_n + thrust_n) / p.tug.mass_kg;
         let a2 = p.gravity.acceleration(&s.r2) + f2_n / p.debris.mass_kg;
 
         // rotation: Euler's equations in body axes
-        let r_b1n = k.r_nb1.transpose();
-        let r_b2n = k.r_nb2.transpose();
+        let r_b1n = loads.r_nb1.transpose();
+        let r_b2n = loads.r_nb2.transpose();
         let f1_b1 = r_b1n * f1_n;
         let f2_b2 = r_b2n * f2_n;
-        let mut tau1 = k.p1_b1_m.cross(&f1_b1) + self.adcs_torque(&s, &q_nb1);
-        let mut tau2 = k.p2_b2_m.cross(&f2_b2);
+        let mut tau1 = loads.p1_b1_m.cross(&f1_b1) + self.adcs_torque(s, q_nb1);
+        let mut tau2 = loads.p2_b2_m.cross(&f2_b2);
         if p.gravity.gravity_gradient {
             tau1 += p
                 .gravity
@@ -439,6 +458,38 @@ impl OdeSystem<N_STATE, N_EVENTS> for Model {
             },
         );
         d
+    }
+}
+
+impl OdeSystem<N_STATE, N_EVENTS> for Model {
+    fn begin(&mut self, _t: f64, y: &StateVec) {
+        self.sync_modes(y);
+    }
+
+    fn rhs(&self, t: f64, y: &StateVec) -> StateVec {
+        // every quantity below is computed once per evaluation (the view, both
+        // normalised attitudes, the offset rates) and shared by the terms that need it
+        let s = State::view(y);
+        let q_nb1 = UnitQuaternion::from_quaternion(s.q1);
+        let q_nb2 = UnitQuaternion::from_quaternion(s.q2);
+        let (off_rate, tug_off_rate) = self.offset_rates(&s);
+        let k = self.kinematics_of(&s, &q_nb1, &q_nb2, (off_rate, tug_off_rate));
+        let f2_n = k.e_n * k.tension_n;
+        let f1_n = -f2_n;
+        self.bodies_rhs(
+            t,
+            &s,
+            &q_nb1,
+            &BodyLoads {
+                r_nb1: &k.r_nb1,
+                r_nb2: &k.r_nb2,
+                p1_b1_m: &k.p1_b1_m,
+                p2_b2_m: &k.p2_b2_m,
+                f1_n,
+                f2_n,
+            },
+            (off_rate, tug_off_rate),
+        )
     }
 
     fn events(&self, _t: f64, y: &StateVec) -> [f64; N_EVENTS] {

@@ -79,8 +79,22 @@ pub struct ThrustSegment {
     pub start_s: f64,
     /// [s] end (exclusive)
     pub end_s: f64,
-    /// [N] thrust magnitude
+    /// [N] thrust magnitude (at `start_s`)
     pub thrust_n: f64,
+    /// [N] thrust magnitude at `end_s`: linear in between (equal to `thrust_n`: constant)
+    pub end_thrust_n: f64,
+}
+
+impl ThrustSegment {
+    /// [N] thrust of this segment at `t` inside it.
+    fn at(&self, t: f64) -> f64 {
+        if self.end_thrust_n == self.thrust_n {
+            self.thrust_n
+        } else {
+            let f = ((t - self.start_s) / (self.end_s - self.start_s)).clamp(0.0, 1.0);
+            self.thrust_n + (self.end_thrust_n - self.thrust_n) * f
+        }
+    }
 }
 
 /// Tug thrust along a body axis through `C1`.
@@ -100,7 +114,7 @@ impl ThrustParams {
         self.schedule
             .iter()
             .find(|s| t >= s.start_s && t < s.end_s)
-            .map_or(self.default_n, |s| s.thrust_n)
+            .map_or(self.default_n, |s| s.at(t))
     }
 
     /// [s] schedule breakpoints strictly inside `(t0, t1)`, where the integrators must stop.

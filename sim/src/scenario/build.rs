@@ -6,18 +6,19 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use tst_hal as hal;
 
-use super::schema::{IntegratorKind, ModelKind};
+use super::schema::{IntegratorKind, ModelKind, TetherModel};
 use super::Scenario;
 use crate::devices::Bench;
 use crate::faults::FaultInjector;
 use crate::integrate::{AdaptiveConfig, DormandPrince, Integrator, Rk4};
 use crate::model::gravity::{Gravity, J2_EARTH, R_EARTH_M};
+use crate::model::LumpedModel;
 use crate::model::{
     nominal_q_ob, AdcsParams, Model, ModelParams, OrbitalFrame, RigidBody, ServoParams, State,
     StateVec, TetherParams, ThrustParams, ThrustSegment, TugOffset, WinchParams,
 };
 use crate::reduced::{Planar, PointPoint, PointRigid, ReducedModel, ReferenceOrbit};
-use crate::truth::{FullTruth, ReducedTruth, Truth};
+use crate::truth::{FullTruth, LumpedTruth, ReducedTruth, Truth};
 
 impl Scenario {
     /// The integrator the scenario asks for.
@@ -117,6 +118,7 @@ impl Scenario {
                         start_s: s.start_s,
                         end_s: s.end_s,
                         thrust_n: s.thrust_n,
+                        end_thrust_n: s.end_thrust_n.unwrap_or(s.thrust_n),
                     })
                     .collect(),
             },
@@ -219,6 +221,15 @@ impl Scenario {
     /// point body has no lever: the span at rest is then the centre-of-mass separation,
     /// stretched by the nominal tension).
     pub fn truth(&self) -> Box<dyn Truth> {
+        if let (TetherModel::Lumped, Some(nodes), Some(rho)) = (
+            self.file.tether.model,
+            self.file.tether.nodes,
+            self.file.tether.linear_density_kg_m,
+        ) {
+            if let Some(t) = self.lumped_truth(nodes, rho) {
+                return t;
+            }
+        }
         match self.file.model {
             ModelKind::Full => Box::new(FullTruth::new(
                 Model::new(self.model_params()),
@@ -228,6 +239,37 @@ impl Scenario {
             ModelKind::PointPoint => self.reduced_truth(PointPoint::new),
             ModelKind::PointRigid => self.reduced_truth(PointRigid::new),
             ModelKind::Planar => self.reduced_truth(Planar::new),
+        }
+    }
+
+    /// The full model with a lumped tether of `nodes` beads (one of
+    /// [`LUMPED_NODES`](super::validate::LUMPED_NODES), each its own state size) and density
+    /// `rho_kg_m`; `None` for a node count without a compiled size (validation refuses it).
+    fn lumped_truth(&self, nodes: u32, rho_kg_m: f64) -> Option<Box<dyn Truth>> {
+        macro_rules! sizes {
+            ($($n:literal => $d:literal, $e:literal;)*) => {
+                match nodes {
+                    $($n => {
+                        let model = LumpedModel::<$d, $e>::new(
+                            Model::new(self.model_params()),
+                            rho_kg_m,
+                            self.file.tether.length_m,
+                        )?;
+                        Some(Box::new(LumpedTruth::new(
+                            model,
+                            &self.initial_state(),
+                            self.integrator(),
+                        )) as Box<dyn Truth>)
+                    })*
+                    _ => None,
+                }
+            };
+        }
+        // D = 32 + 6 N, E = 2 (N + 1) + 3
+        sizes! {
+            1 => 38, 7; 2 => 44, 9; 3 => 50, 11; 4 => 56, 13; 5 => 62, 15; 6 => 68, 17;
+            7 => 74, 19; 8 => 80, 21; 9 => 86, 23; 10 => 92, 25; 11 => 98, 27;
+            12 => 104, 29; 16 => 128, 37; 20 => 152, 45; 24 => 176, 53;
         }
     }
 

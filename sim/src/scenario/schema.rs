@@ -217,8 +217,12 @@ pub struct ThrustSegmentSection {
     pub start_s: f64,
     /// [s] end
     pub end_s: f64,
-    /// [N] thrust
+    /// [N] thrust (at `start_s`, when the segment ramps)
     pub thrust_n: f64,
+    /// [N] thrust at `end_s`: the segment ramps linearly from `thrust_n` to it (absent:
+    /// constant `thrust_n`). A shaped end of the burn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_thrust_n: Option<f64>,
 }
 
 /// `[tug.adcs]`
@@ -304,6 +308,34 @@ pub struct TetherSection {
     /// [-] start slack instead of at the static stretch (the anchors this far inside `l`)
     #[serde(default)]
     pub initial_slack_m: f64,
+    /// `massless` (default: SPEC §3) or `lumped` (point masses and axial segments,
+    /// full model only; docs/model.md)
+    #[serde(default, skip_serializing_if = "TetherModel::is_massless")]
+    pub model: TetherModel,
+    /// [-] lumped tether: number of point masses (beads) between the two bodies
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nodes: Option<u32>,
+    /// [kg/m] lumped tether: mass per unit unstretched length
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_density_kg_m: Option<f64>,
+}
+
+/// How the tether is modelled.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TetherModel {
+    /// massless, quasi-static Kelvin–Voigt tether (SPEC §3)
+    #[default]
+    Massless,
+    /// lumped masses joined by axial Kelvin–Voigt segments (issue 21)
+    Lumped,
+}
+
+impl TetherModel {
+    /// Is it the massless tether (the default, not written out)?
+    pub fn is_massless(&self) -> bool {
+        *self == Self::Massless
+    }
 }
 
 /// `[winch]`

@@ -9,8 +9,8 @@ use tst_hal::field::{self, FieldError};
 
 use super::error::ScenarioError;
 use super::schema::{
-    CommandKind, CommandSpec, ControllerSection, Dispersions, FaultKind, FaultSpec, Sampling,
-    ScenarioFile, WinchSection,
+    CommandKind, CommandSpec, ControllerSection, Dispersions, FaultKind, FaultSpec, ModelKind,
+    Sampling, ScenarioFile, WinchSection,
 };
 
 type R<T> = Result<T, ScenarioError>;
@@ -151,6 +151,9 @@ pub fn validate(f: &ScenarioFile) -> R<()> {
         non_negative(&format!("{p}.start_s"), s.start_s)?;
         finite(&format!("{p}.end_s"), s.end_s)?;
         non_negative(&format!("{p}.thrust_n"), s.thrust_n)?;
+        if let Some(end) = s.end_thrust_n {
+            non_negative(&format!("{p}.end_thrust_n"), end)?;
+        }
         require(
             &format!("{p}.end_s"),
             s.end_s > s.start_s,
@@ -230,6 +233,7 @@ pub fn validate(f: &ScenarioFile) -> R<()> {
         slack < l,
         "must be shorter than the tether",
     )?;
+    lumped_tether(f)?;
     let norm = |a: &[f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     let reach = norm(&t.anchor_b1_m) + norm(&d.anchor_b2_m) + off.travel_m * 2.0;
     require(
@@ -491,3 +495,49 @@ fn dispersions(d: &Dispersions) -> R<()> {
     )?;
     Ok(())
 }
+
+/// `[tether] model = "lumped"`: its node count and density, and the full model under it.
+fn lumped_tether(f: &ScenarioFile) -> R<()> {
+    let te = &f.tether;
+    if te.model.is_massless() {
+        require(
+            "tether.nodes",
+            te.nodes.is_none(),
+            "only with tether.model = \"lumped\"",
+        )?;
+        return require(
+            "tether.linear_density_kg_m",
+            te.linear_density_kg_m.is_none(),
+            "only with tether.model = \"lumped\"",
+        );
+    }
+    require(
+        "tether.model",
+        f.model == ModelKind::Full,
+        "\"lumped\" needs model = \"full\" (the simplified models have a massless tether)",
+    )?;
+    let Some(nodes) = te.nodes else {
+        return require(
+            "tether.nodes",
+            false,
+            "required with tether.model = \"lumped\"",
+        );
+    };
+    require(
+        "tether.nodes",
+        LUMPED_NODES.contains(&nodes),
+        "must be one of 1 to 12, 16, 20 or 24",
+    )?;
+    let Some(rho) = te.linear_density_kg_m else {
+        return require(
+            "tether.linear_density_kg_m",
+            false,
+            "required with tether.model = \"lumped\"",
+        );
+    };
+    positive("tether.linear_density_kg_m", rho)?;
+    Ok(())
+}
+
+/// [-] the bead counts a lumped tether may have (each is its own compiled state size).
+pub const LUMPED_NODES: [u32; 15] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 16, 20, 24];

@@ -3,7 +3,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::devices::TruthSample;
-use crate::model::{system_frame, Model, State, StateVec};
+use crate::model::{system_frame, Model, State, StateVec, TetherShape};
 
 /// Derived measures of the truth at one instant (SPEC §5, all relative to `O`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,8 +23,28 @@ pub struct Measures {
 /// Compute the SPEC §5 measures, the truth the devices sample, and [m] the
 /// anchor-to-anchor distance ρ at state `y` of `model`.
 pub fn measure(model: &Model, t: f64, y: &StateVec) -> (Measures, TruthSample, f64) {
+    measure_with(model, t, y, None)
+}
+
+/// [`measure`] with the tether's shape when it has mass (a lumped tether): the measures
+/// about the debris take the direction of the segment at the debris, the load cell and the
+/// exit-angle sensor the tension and direction of the segment at the tug. Without a shape,
+/// both ends see the anchor-to-anchor line, as in [`measure`].
+pub fn measure_with(
+    model: &Model,
+    t: f64,
+    y: &StateVec,
+    shape: Option<&TetherShape>,
+) -> (Measures, TruthSample, f64) {
     let s = State::view(y);
-    let k = model.kinematics(y);
+    let mut k = model.kinematics(y);
+    let (e_tug_n, tension_n) = match shape {
+        Some(sh) => {
+            k.e_n = sh.e_debris_n;
+            (sh.e_tug_n, sh.tension_tug_n)
+        }
+        None => (k.e_n, k.tension_n),
+    };
     let frame = system_frame(&model.params, y);
     let q_nb1 = UnitQuaternion::from_quaternion(s.q1);
     let q_nb2 = UnitQuaternion::from_quaternion(s.q2);
@@ -47,8 +67,8 @@ pub fn measure(model: &Model, t: f64, y: &StateVec) -> (Measures, TruthSample, f
         omega_on_n_rad_s: frame.omega_on_n,
         q_nb2,
         r21_n_m: s.r2 - s.r1,
-        e_n: k.e_n,
-        tension_n: k.tension_n,
+        e_n: e_tug_n,
+        tension_n,
         len_m: s.len,
         len_rate_m_s: s.len_rate,
         offset_m: s.offset,

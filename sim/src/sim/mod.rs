@@ -40,8 +40,8 @@ mod run;
 mod summary;
 mod timescale;
 
-pub use measures::{measure, Measures};
+pub use measures::{measure, measure_with, Measures};
 pub use options::RunOptions;
 pub use run::{Decision, SimError, Simulation};
-pub use summary::{crossing_period, RunOutput, Summary, LOW_TENSION_N};
+pub use summary::{crossing_period, LumpedTetherSummary, RunOutput, Summary, LOW_TENSION_N};
 pub use timescale::TimeScale;

@@ -12,12 +12,12 @@ use crate::flight::{flight_computer, ControllerBelief, FlightComputer, TickError
 use crate::integrate::{IntegrationError, Stats};
 use crate::model::{Commands, Model, State, StateVec};
 use crate::scenario::{CommandSpec, Scenario};
-use crate::telemetry::Row;
+use crate::telemetry::{Row, TetherRow};
 use crate::truth::Truth;
 
-use super::measures::measure;
+use super::measures::measure_with;
 use super::options::RunOptions;
-use super::summary::{RunOutput, Summary};
+use super::summary::{LumpedTetherSummary, RunOutput, Summary};
 
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -88,6 +88,8 @@ pub struct Simulation {
     belief: Option<ControllerBelief>,
     /// integration counters so far
     pub stats: Stats,
+    /// the lumped tether's rows so far (empty for a massless tether)
+    tether_rows: Vec<TetherRow>,
 }
 
 impl Simulation {
@@ -158,6 +160,7 @@ impl Simulation {
                 .map_or([0.0; 2], |o| o.command_m),
             belief,
             stats: Stats::default(),
+            tether_rows: Vec::new(),
         })
     }
 
@@ -184,6 +187,16 @@ impl Simulation {
     /// The full 3-D state at the current time.
     pub fn state(&self) -> &StateVec {
         self.truth.state()
+    }
+
+    /// The tether's shape and end loads now (a lumped tether; `None` when massless).
+    pub fn tether_shape(&self) -> Option<crate::model::TetherShape> {
+        self.truth.tether_shape()
+    }
+
+    /// [J] the lumped model's total energy now (`None` unless the tether is lumped).
+    pub fn lumped_energy_j(&self) -> Option<f64> {
+        self.truth.lumped_energy_j()
     }
 
     /// Replace the state at the current time (a perturbation; a simplified model takes
@@ -272,7 +285,22 @@ impl Simulation {
             let y = *self.truth.state();
             self.truth.model_mut().sync_modes(&y);
         }
-        let (m, truth, rho) = measure(self.truth.model(), t, self.truth.state());
+        let shape = self.truth.tether_shape();
+        let (m, truth, rho) =
+            measure_with(self.truth.model(), t, self.truth.state(), shape.as_ref());
+        if let Some(sh) = &shape {
+            self.tether_rows.push(TetherRow {
+                t,
+                tension_tug_n: sh.tension_tug_n,
+                tension_debris_n: sh.tension_debris_n,
+                tension_max_n: sh.max_tension_n,
+                tension_min_n: sh.min_tension_n,
+                beads_n_m: sh.beads_n_m[..sh.beads]
+                    .iter()
+                    .map(|b| [b.x, b.y, b.z])
+                    .collect(),
+            });
+        }
         {
             let mut bench = self.bench.borrow_mut();
             self.faults.apply_clock(t, &mut bench);
@@ -367,6 +395,25 @@ impl Simulation {
         let wall_s = start.elapsed().as_secs_f64();
         let mut summary = Summary::of(&self.scenario, &self.options, &rows, &self.stats, wall_s);
         summary.controller_belief = self.belief.clone();
-        Ok(RunOutput { rows, summary })
+        let tether = std::mem::take(&mut self.tether_rows);
+        if let (Some(sh), Some(rho)) = (
+            self.truth.tether_shape(),
+            self.scenario.file.tether.linear_density_kg_m,
+        ) {
+            let nodes = sh.beads;
+            let bead_mass_kg = rho * self.scenario.file.tether.length_m / (nodes + 1) as f64;
+            summary.lumped_tether = Some(LumpedTetherSummary::of(
+                &tether,
+                nodes,
+                rho,
+                bead_mass_kg,
+                self.scenario.tick_s(),
+            ));
+        }
+        Ok(RunOutput {
+            rows,
+            summary,
+            tether,
+        })
     }
 }

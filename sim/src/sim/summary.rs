@@ -8,7 +8,7 @@ use tst_controller::FaultFlags;
 use crate::flight::{ControllerBelief, Policy};
 use crate::integrate::Stats;
 use crate::scenario::Scenario;
-use crate::telemetry::Row;
+use crate::telemetry::{Row, TetherRow};
 
 use super::options::RunOptions;
 use super::timescale::TimeScale;
@@ -20,6 +20,57 @@ pub struct RunOutput {
     pub rows: Vec<Row>,
     /// the summary
     pub summary: Summary,
+    /// one row per tick of the tether's shape and segment loads (a lumped tether only;
+    /// empty for a massless one)
+    pub tether: Vec<TetherRow>,
+}
+
+/// What `summary.json` says of a lumped tether (absent for a massless one).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LumpedTetherSummary {
+    /// [-] always `lumped`
+    pub model: &'static str,
+    /// [-] number of beads
+    pub nodes: usize,
+    /// [kg/m] linear density
+    pub linear_density_kg_m: f64,
+    /// [kg] mass of one bead
+    pub bead_mass_kg: f64,
+    /// [N] largest tension of any segment over the run
+    pub peak_segment_tension_n: f64,
+    /// [N] largest tension of the segment at the debris
+    pub peak_debris_end_tension_n: f64,
+    /// [N] smallest tension of the segment at the debris after the first 10 s
+    pub min_debris_end_tension_after_10s_n: f64,
+    /// [s] time with some segment slack (zero tension), at tick resolution
+    pub any_segment_slack_s: f64,
+}
+
+impl LumpedTetherSummary {
+    /// The summary of the tether rows `rows` of a run with `nodes` beads of `bead_mass_kg`
+    /// each on a tether of `linear_density_kg_m`, ticks of `tick_s`.
+    pub fn of(
+        rows: &[TetherRow],
+        nodes: usize,
+        linear_density_kg_m: f64,
+        bead_mass_kg: f64,
+        tick_s: f64,
+    ) -> Self {
+        let after10 = rows.iter().filter(|r| r.t >= 10.0);
+        Self {
+            model: "lumped",
+            nodes,
+            linear_density_kg_m,
+            bead_mass_kg,
+            peak_segment_tension_n: rows.iter().map(|r| r.tension_max_n).fold(0.0, f64::max),
+            peak_debris_end_tension_n: rows.iter().map(|r| r.tension_debris_n).fold(0.0, f64::max),
+            min_debris_end_tension_after_10s_n: after10
+                .map(|r| r.tension_debris_n)
+                .fold(f64::INFINITY, f64::min),
+            any_segment_slack_s: rows.iter().filter(|r| r.tension_min_n <= 0.0).count() as f64
+                * tick_s,
+        }
+    }
 }
 
 /// `summary.json` (SPEC §6).
@@ -96,6 +147,9 @@ pub struct Summary {
     pub controller_belief: Option<ControllerBelief>,
     /// the telecommands the flight controller received, in order, with its answers
     pub commands: Vec<CommandRecord>,
+    /// the lumped tether and its segment loads (absent for the massless tether)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lumped_tether: Option<LumpedTetherSummary>,
 }
 
 /// A telecommand the flight controller received, and its answer.
@@ -252,6 +306,7 @@ impl Summary {
             final_mode: last.mode.to_string(),
             faults: first_faults(rows),
             commands: commands(rows),
+            lumped_tether: None,
             controller_belief: opts
                 .policy
                 .offset_enabled()

@@ -81,6 +81,11 @@ pub fn write_outputs(out: &Path, title: &str, result: &RunOutput, plots: bool) -
     let csv_path = out.join("telemetry.csv");
     telemetry::write_csv(&csv_path, &result.rows)
         .map_err(|e| format!("cannot write {}: {e}", csv_path.display()))?;
+    if !result.tether.is_empty() {
+        let tether_path = out.join("tether.csv");
+        telemetry::write_tether_csv(&tether_path, &result.tether)
+            .map_err(|e| format!("cannot write {}: {e}", tether_path.display()))?;
+    }
     let json_path = out.join("summary.json");
     let json = serde_json::to_string_pretty(&result.summary)?;
     std::fs::write(&json_path, json + "\n")
@@ -125,6 +130,17 @@ pub fn print_summary(s: &Summary) {
         s.slack_s,
         s.min_separation_m
     );
+    if let Some(l) = &s.lumped_tether {
+        outln!(
+            "  lumped tether: {} beads of {:.3e} kg; peak segment tension {:.2} N, debris end in [{:.2}, {:.2}] N after 10 s, some segment slack {:.1} s",
+            l.nodes,
+            l.bead_mass_kg,
+            l.peak_segment_tension_n,
+            l.min_debris_end_tension_after_10s_n,
+            l.peak_debris_end_tension_n,
+            l.any_segment_slack_s
+        );
+    }
     if let Some(b) = &s.controller_belief {
         outln!("  {}", b.line());
     }
