@@ -9,8 +9,8 @@ use tst_hal::field::{self, FieldError};
 
 use super::error::ScenarioError;
 use super::schema::{
-    CommandKind, CommandSpec, ControllerSection, Dispersions, FaultKind, FaultSpec, ModelKind,
-    Sampling, ScenarioFile, WinchSection,
+    CommandKind, CommandSpec, ControllerSection, Dispersions, FaultKind, FaultSpec, IntegratorKind,
+    ModelKind, Sampling, ScenarioFile, WinchSection,
 };
 
 type R<T> = Result<T, ScenarioError>;
@@ -536,7 +536,50 @@ fn lumped_tether(f: &ScenarioFile) -> R<()> {
         );
     };
     positive("tether.linear_density_kg_m", rho)?;
+    if f.integrator.kind == IntegratorKind::Rk4 {
+        let h_s = f.integrator.tick_s / f64::from(f.integrator.substeps);
+        let lambda = lumped_fastest_rate_1_s(te.ea_n, te.damping_n_s, rho, te.length_m, nodes);
+        let needed = (f.integrator.tick_s * lambda / RK4_STABLE_H_LAMBDA).ceil();
+        at(
+            "integrator.substeps",
+            field::require(
+                "",
+                h_s * lambda <= RK4_STABLE_H_LAMBDA,
+                "RK4 step too long for the lumped tether (unstable)",
+            ),
+            format_args!(
+                ": step {h_s:.3e} s, the chain's fastest rate {lambda:.3e} 1/s needs at least {needed} substeps"
+            ),
+        )?;
+    }
     Ok(())
+}
+
+/// [-] the largest `h·|λ|` the RK4 steps of a lumped tether may take: inside RK4's
+/// stability region on both axes (2.78 real, 2.83 imaginary), with a margin.
+pub const RK4_STABLE_H_LAMBDA: f64 = 2.5;
+
+/// [1/s] the fastest rate of a lumped tether of `nodes` beads (axial stiffness `ea_n`,
+/// strain-rate damping `c_n_s`, density `rho_kg_m`, length `l_m`): beads of mass
+/// `m = ρ l/(N + 1)` between segments of stiffness `k = EA/l_s` and damping `c = C/l_s`,
+/// the bodies far heavier (fixed ends), have the modes `m λ² + c μ λ + k μ = 0` with the
+/// chain's eigenvalues `μ_j = 4 sin²(jπ/(2(N + 1)))`; `|λ|` is largest at `μ_N`:
+/// `(cμ + √(c²μ² − 4mkμ))/(2m)` when overdamped, `√(kμ/m)` otherwise.
+pub fn lumped_fastest_rate_1_s(ea_n: f64, c_n_s: f64, rho_kg_m: f64, l_m: f64, nodes: u32) -> f64 {
+    let n = f64::from(nodes) + 1.0;
+    let l_s = l_m / n;
+    let m = rho_kg_m * l_m / n;
+    let (k, c) = (ea_n / l_s, c_n_s / l_s);
+    let mu = 4.0
+        * (f64::from(nodes) * std::f64::consts::PI / (2.0 * n))
+            .sin()
+            .powi(2);
+    let disc = c * c * mu * mu - 4.0 * m * k * mu;
+    if disc > 0.0 {
+        (c * mu + disc.sqrt()) / (2.0 * m)
+    } else {
+        (k * mu / m).sqrt()
+    }
 }
 
 /// [-] the bead counts a lumped tether may have (each is its own compiled state size).
