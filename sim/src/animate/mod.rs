@@ -37,6 +37,9 @@ pub use view::{Camera, Layout, Projection, View};
 
 /// File name of the telemetry in a run folder (SPEC §6).
 pub const TELEMETRY_FILE: &str = "telemetry.csv";
+/// The lumped tether's shape in a run folder (absent for a massless tether): the tether
+/// is then drawn through its beads.
+pub const TETHER_FILE: &str = "tether.csv";
 
 /// Colours a test can look for: the tether, the tug's and the debris' attachment markers.
 pub mod colours {
@@ -81,7 +84,11 @@ impl Animation {
             Some(s) => s,
             None => Scene::read(&dir.join(SCENE_FILE))?,
         };
-        let track = Track::read(&telemetry, &scene)?;
+        let mut track = Track::read(&telemetry, &scene)?;
+        let beads = dir.join(TETHER_FILE);
+        if beads.is_file() {
+            track.read_beads(&beads)?;
+        }
         Ok(Self::new(scene, track, options))
     }
 

@@ -777,12 +777,21 @@ fn draw_main(root: &Area, ctx: &Ctx, s: &Snapshot) -> Result<(), AnimateError> {
         !hidden_by(&s.p2_o_m, &s.debris, &scene.debris_box_b2_m, cam),
     ];
     let (p1, p2) = (proj.pixel(&s.p1_o_m), proj.pixel(&s.p2_o_m));
-    let mid = (0.5 * (p1.0 + p2.0), 0.5 * (p1.1 + p2.1));
     let colour = tether_colour(s);
+    // a lumped tether is a curve through its beads: its end segments take the place of
+    // the straight line's halves, the rest is drawn over the bodies
+    let beads: Vec<(f64, f64)> = s.beads_o_m.iter().map(|b| proj.pixel(b)).collect();
+    let ends = match (beads.first(), beads.last()) {
+        (Some(&a), Some(&b)) => [a, b],
+        _ => {
+            let mid = (0.5 * (p1.0 + p2.0), 0.5 * (p1.1 + p2.1));
+            [mid, mid]
+        }
+    };
     // each half of the tether is drawn before its body when the body hides its end
     for k in 0..2 {
         if !visible[k] {
-            line(root, [p1, p2][k], mid, colour, 2)?;
+            line(root, [p1, p2][k], ends[k], colour, 2)?;
         }
     }
     let mut order = [0usize, 1];
@@ -797,8 +806,11 @@ fn draw_main(root: &Area, ctx: &Ctx, s: &Snapshot) -> Result<(), AnimateError> {
     }
     for k in 0..2 {
         if visible[k] {
-            line(root, [p1, p2][k], mid, colour, 2)?;
+            line(root, [p1, p2][k], ends[k], colour, 2)?;
         }
+    }
+    for w in beads.windows(2) {
+        line(root, w[0], w[1], colour, 2)?;
     }
     for k in 0..2 {
         anchor_marker(

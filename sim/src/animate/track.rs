@@ -80,6 +80,13 @@ pub struct Snapshot {
     pub anchor_angle_deg: f64,
     /// controller mode
     pub mode: String,
+    /// [m] a lumped tether's beads in `O`, relative to the system centre of mass, tug to
+    /// debris (empty for a massless tether or a run without `tether.csv`)
+    pub beads_o_m: Vec<Vector3<f64>>,
+    /// [m] the system centre of mass in `N`
+    r_cm_n_m: Vector3<f64>,
+    /// [-] `R_ON` at this row
+    r_on: Matrix3<f64>,
 }
 
 /// [-] `R_ON` (rows: `x_O, y_O, z_O` in `N`) of the orbital frame of a centre of mass at
@@ -141,6 +148,57 @@ impl Track {
             return Err(bad("no rows".into()));
         }
         Ok(Self { snapshots })
+    }
+
+    /// Add a lumped tether's bead positions from its `tether.csv` (`b{k}_x, b{k}_y, b{k}_z`
+    /// in `N`, one row per telemetry row): each row's beads go into the orbital frame of its
+    /// telemetry row. A file whose rows do not match the telemetry's is refused.
+    pub fn read_beads(&mut self, path: &Path) -> Result<(), AnimateError> {
+        let bad = |reason: String| AnimateError::BadTelemetry {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+        let header = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
+        let first_bead = header.iter().position(|h| h == "b1_x");
+        let Some(first_bead) = first_bead else {
+            return Err(bad("no bead columns (b1_x, ...)".into()));
+        };
+        let beads = (header.len() - first_bead) / 3;
+        let mut n = 0usize;
+        for (i, rec) in reader.records().enumerate() {
+            let rec = rec.map_err(|e| bad(e.to_string()))?;
+            let Some(s) = self.snapshots.get_mut(i) else {
+                return Err(bad("more rows than telemetry.csv".into()));
+            };
+            let num = |k: usize| -> Result<f64, AnimateError> {
+                rec.get(k)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| bad(format!("row {i}: column {k} is not a finite number")))
+            };
+            let t = num(0)?;
+            if (t - s.t_s).abs() > 1e-6 {
+                return Err(bad(format!(
+                    "row {i}: t = {t} s, telemetry.csv has {} s",
+                    s.t_s
+                )));
+            }
+            s.beads_o_m.clear();
+            for b in 0..beads {
+                let k = first_bead + 3 * b;
+                let r_n = Vector3::new(num(k)?, num(k + 1)?, num(k + 2)?);
+                s.beads_o_m.push(s.r_on * (r_n - s.r_cm_n_m));
+            }
+            n += 1;
+        }
+        if n != self.snapshots.len() {
+            return Err(bad(format!(
+                "{n} rows, telemetry.csv has {}",
+                self.snapshots.len()
+            )));
+        }
+        Ok(())
     }
 
     /// [s] first and last time.
@@ -222,5 +280,8 @@ fn snapshot(r: &CsvRow, scene: &Scene) -> Option<Snapshot> {
         w_par_deg_s: r.w_par.to_degrees(),
         anchor_angle_deg: r.anchor_angle_deg,
         mode: r.mode.clone(),
+        beads_o_m: Vec::new(),
+        r_cm_n_m: r_cm,
+        r_on,
     })
 }
