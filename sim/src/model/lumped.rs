@@ -203,10 +203,13 @@ impl<const D: usize, const E: usize> LumpedModel<D, E> {
         let mut u = [Vector3::zeros(); MAX_BEADS + 2];
         seg.x[0] = big_p1;
         u[0] = v_p1;
-        for k in 1..=Self::BEADS {
-            let i = bead_index(k);
-            seg.x[k] = Vector3::new(y[i], y[i + 1], y[i + 2]);
-            u[k] = Vector3::new(y[i + 3], y[i + 4], y[i + 5]);
+        let nodes = seg.x[1..=Self::BEADS]
+            .iter_mut()
+            .zip(&mut u[1..=Self::BEADS]);
+        for (k, (x, v)) in nodes.enumerate() {
+            let i = bead_index(k + 1);
+            *x = Vector3::new(y[i], y[i + 1], y[i + 2]);
+            *v = Vector3::new(y[i + 3], y[i + 4], y[i + 5]);
         }
         seg.x[Self::SEGMENTS] = big_p2;
         u[Self::SEGMENTS] = v_p2;
