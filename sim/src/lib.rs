@@ -59,6 +59,7 @@ pub mod devices;
 pub mod faults;
 pub mod flight;
 pub mod integrate;
+pub mod lumped;
 pub mod model;
 pub mod montecarlo;
 pub mod pil;

@@ -11,10 +11,8 @@
 use nalgebra::SVector;
 
 use crate::integrate::{IntegrationError, Integrator, Stats};
-use crate::model::{
-    normalize_lumped_quaternions, normalize_quaternions, LumpedModel, Model, StateVec, TetherShape,
-    ThrustParams,
-};
+use crate::lumped::{normalize_lumped_quaternions, LumpedModel, TetherShape};
+use crate::model::{normalize_quaternions, Model, StateVec, ThrustParams};
 use crate::reduced::ReducedModel;
 
 /// What a simulation advances.

@@ -6,7 +6,8 @@
 use nalgebra::{SVector, Vector3};
 use tst_sim::flight::Policy;
 use tst_sim::integrate::{AdaptiveConfig, DormandPrince, Integrator, Rk4};
-use tst_sim::model::{bead_index, idx, Commands, LumpedModel, Model, State};
+use tst_sim::lumped::{bead_index, LumpedModel};
+use tst_sim::model::{idx, Commands, Model, State};
 use tst_sim::scenario::{Scenario, TetherModel};
 use tst_sim::sim::{RunOptions, Simulation};
 

@@ -52,6 +52,7 @@ fn the_lower_layers_take_their_section_not_the_scenario() {
         [
             "integrate",
             "model",
+            "lumped",
             "reduced",
             "truth",
             "devices",

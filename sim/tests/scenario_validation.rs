@@ -375,3 +375,126 @@ fn each_controller_belief_is_checked_and_named() {
     // the truth is what the scenario says
     assert_eq!(s.file.debris.mass_kg, 1200.0);
 }
+
+/// The scenario of record with a lumped tether of `nodes` beads at `rho` kg/m and RK4
+/// `substeps`.
+fn lumped(nodes: &str, rho: &str, substeps: &str) -> String {
+    let mut extra = String::from("working_limit_n = 500.0\nmodel = \"lumped\"\n");
+    if !nodes.is_empty() {
+        extra += &format!("nodes = {nodes}\n");
+    }
+    if !rho.is_empty() {
+        extra += &format!("linear_density_kg_m = {rho}\n");
+    }
+    mutate("working_limit_n = 500.0\n", &extra).replacen(
+        "substeps = 4 ",
+        &format!("substeps = {substeps} "),
+        1,
+    )
+}
+
+#[test]
+fn a_lumped_tether_needs_its_nodes_and_density_and_a_stable_step() {
+    // the shipped lumped scenarios load, and the options are optional for the massless one
+    for name in [
+        "detumble_lumped.toml",
+        "tumbling_lumped.toml",
+        "burn_end.toml",
+        "burn_end_ramp.toml",
+        "burn_end_lumped.toml",
+        "burn_end_ramp_lumped.toml",
+    ] {
+        tst_testkit::load(name);
+    }
+    assert!(Scenario::from_toml_str(&lumped("10", "6.0e-4", "40000")).is_ok());
+    for (text, field, says) in [
+        (lumped("", "6.0e-4", "40000"), "tether.nodes", "required"),
+        (lumped("13", "6.0e-4", "40000"), "tether.nodes", "one of"),
+        (lumped("0", "6.0e-4", "40000"), "tether.nodes", "one of"),
+        (
+            lumped("10", "", "40000"),
+            "tether.linear_density_kg_m",
+            "required",
+        ),
+        (
+            lumped("10", "-1.0", "40000"),
+            "tether.linear_density_kg_m",
+            "",
+        ),
+        (
+            lumped("10", "0.0", "40000"),
+            "tether.linear_density_kg_m",
+            "",
+        ),
+        // C = 3162 N·s on 0.6 g/m: the chain's fastest rate is ≈ 1.0e6 1/s
+        (
+            lumped("10", "6.0e-4", "4"),
+            "integrator.substeps",
+            "40811 substeps",
+        ),
+        (
+            mutate(
+                "working_limit_n = 500.0\n",
+                "working_limit_n = 500.0\nnodes = 10\n",
+            ),
+            "tether.nodes",
+            "lumped",
+        ),
+        (
+            mutate(
+                "working_limit_n = 500.0\n",
+                "working_limit_n = 500.0\nlinear_density_kg_m = 1e-3\n",
+            ),
+            "tether.linear_density_kg_m",
+            "lumped",
+        ),
+        (
+            lumped("10", "6.0e-4", "40000").replacen(
+                "model = \"full\"",
+                "model = \"point-point\"",
+                1,
+            ),
+            "tether.model",
+            "full",
+        ),
+    ] {
+        let (f, reason) = err_field(&text);
+        assert_eq!(f, field, "{reason}");
+        assert!(reason.contains(says), "{field}: {reason}");
+    }
+}
+
+#[test]
+fn a_thrust_ramp_needs_a_non_negative_end_thrust() {
+    let text = mutate(
+        "axis_b1 = [1.0, 0.0, 0.0]\n",
+        "axis_b1 = [1.0, 0.0, 0.0]\n\n[[tug.thrust.schedule]]\nstart_s = 1.0\nend_s = 2.0\nthrust_n = 20.0\nend_thrust_n = -1.0\n",
+    );
+    let (f, _) = err_field(&text);
+    assert_eq!(f, "tug.thrust.schedule[0].end_thrust_n");
+}
+
+#[test]
+fn the_burn_end_ramp_falls_linearly_from_20_to_0_n_over_300_to_330_s() {
+    let s = tst_testkit::load("burn_end_ramp.toml");
+    let thrust = s.model_params().thrust;
+    for (t, f) in [
+        (299.9, 20.0),
+        (300.0, 20.0),
+        (315.0, 10.0),
+        (322.5, 5.0),
+        (330.0, 0.0),
+        (600.0, 0.0),
+    ] {
+        assert!(
+            (thrust.magnitude_at(t) - f).abs() < 1e-12,
+            "{t} s: {}",
+            thrust.magnitude_at(t)
+        );
+    }
+    let cut = tst_testkit::load("burn_end.toml").model_params().thrust;
+    assert_eq!(
+        (cut.magnitude_at(299.99), cut.magnitude_at(300.0)),
+        (20.0, 0.0)
+    );
+}

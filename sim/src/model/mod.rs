@@ -7,14 +7,10 @@
 
 mod frames;
 pub mod gravity;
-mod lumped;
 mod params;
 mod state;
 
 pub use frames::{nominal_q_ob, system_frame, OrbitalFrame};
-pub use lumped::{
-    bead_index, normalize_lumped_quaternions, LumpedModel, LumpedParams, TetherShape, MAX_BEADS,
-};
 pub use params::*;
 pub use state::*;
 
@@ -246,7 +242,7 @@ impl Model {
     /// [`Model::kinematics`] from a state view, its normalised attitudes and the offset
     /// rates, so the right-hand side computes each of them once.
     #[inline]
-    fn kinematics_of(
+    pub(crate) fn kinematics_of(
         &self,
         s: &State,
         q_nb1: &UnitQuaternion<f64>,

@@ -11,8 +11,8 @@ use super::Scenario;
 use crate::devices::Bench;
 use crate::faults::FaultInjector;
 use crate::integrate::{AdaptiveConfig, DormandPrince, Integrator, Rk4};
+use crate::lumped::LumpedModel;
 use crate::model::gravity::{Gravity, J2_EARTH, R_EARTH_M};
-use crate::model::LumpedModel;
 use crate::model::{
     nominal_q_ob, AdcsParams, Model, ModelParams, OrbitalFrame, RigidBody, ServoParams, State,
     StateVec, TetherParams, ThrustParams, ThrustSegment, TugOffset, WinchParams,

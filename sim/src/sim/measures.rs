@@ -3,7 +3,8 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::devices::TruthSample;
-use crate::model::{system_frame, Model, State, StateVec, TetherShape};
+use crate::lumped::TetherShape;
+use crate::model::{system_frame, Model, State, StateVec};
 
 /// Derived measures of the truth at one instant (SPEC §5, all relative to `O`).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -190,7 +190,7 @@ impl Simulation {
     }
 
     /// The tether's shape and end loads now (a lumped tether; `None` when massless).
-    pub fn tether_shape(&self) -> Option<crate::model::TetherShape> {
+    pub fn tether_shape(&self) -> Option<crate::lumped::TetherShape> {
         self.truth.tether_shape()
     }
 

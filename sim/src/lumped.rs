@@ -1,4 +1,5 @@
-//! The lumped-mass (bead) tether (issue 21): the full model's two rigid bodies joined by
+//! The lumped-mass (bead) tether (issue 21): the full model's ([`crate::model`]) two rigid
+//! bodies joined by
 //! `N` point masses and `N + 1` axial Kelvin–Voigt segments that act only in tension.
 //!
 //! State (`D = 32 + 6 N` components): the full model's 32 ([`idx`]), then for each bead
@@ -23,10 +24,10 @@
 
 use nalgebra::{SVector, UnitQuaternion, Vector3};
 
-use super::{
+use crate::integrate::OdeSystem;
+use crate::model::{
     idx, normalize_quaternions, BodyLoads, EventKind, EventRecord, Model, State, StateVec, N_STATE,
 };
-use crate::integrate::OdeSystem;
 
 /// Largest number of beads any lumped tether may have (the segment modes are a bit mask).
 pub const MAX_BEADS: usize = 62;
