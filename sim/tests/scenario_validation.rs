@@ -430,7 +430,7 @@ fn a_lumped_tether_needs_its_nodes_and_density_and_a_stable_step() {
         (
             lumped("10", "6.0e-4", "4"),
             "integrator.substeps",
-            "40811 substeps",
+            "39984 substeps", // 0.1 s · |λ| / 2.5, |λ| = 9.996e5 1/s (c μ/m, μ = 4 sin²(10π/22))
         ),
         (
             mutate(
