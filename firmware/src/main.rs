@@ -19,6 +19,7 @@
 mod link;
 mod stack;
 mod timing;
+mod vectors;
 
 use core::mem::MaybeUninit;
 
