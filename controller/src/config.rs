@@ -172,6 +172,14 @@ pub struct Config {
     /// leaves little slack to snatch taut when the thrust returns. On in the scenario of
     /// record.
     pub safe_take_up_slack: bool,
+    /// [m] after the burn (`Telecommand::EndOfBurn`), the deployed length Safe's take-up
+    /// stops at: the slack inside it is left. Nothing will pull the bodies apart again and
+    /// a tether can only pull them together, so a line shorter than their coast's closest
+    /// approach would snatch taut and start a new closing (docs/controller.md "After the
+    /// burn"). 30 m in the scenario of record: the 10 m no-contact distance, the lever arms
+    /// and a margin. During the burn the take-up goes to the drum's stop (the thrust pulls
+    /// the bodies apart again after an outage).
+    pub burn_end_take_up_floor_m: f32,
     /// [s] longest time spent in Check waiting for the estimator to converge
     pub check_max_s: f32,
     /// [rad/s] Detumble → Stable: perpendicular rate below this
@@ -305,6 +313,7 @@ impl Config {
             reel_slack_tension_n: 4.5,
             reel_slack_rate_m_s: 0.1,
             safe_take_up_slack: true,
+            burn_end_take_up_floor_m: 30.0,
             check_max_s: 15.0,
             stable_enter_omega_perp_rad_s: 0.15 * DEG,
             stable_enter_anchor_angle_rad: 4.0 * DEG,
@@ -525,6 +534,7 @@ impl Config {
 
     fn check_supervisor(&self, r: &mut Rules) {
         r.non_negative("check_max_s", self.check_max_s);
+        r.non_negative("burn_end_take_up_floor_m", self.burn_end_take_up_floor_m);
         r.positive(
             "stable_enter_omega_perp_rad_s",
             self.stable_enter_omega_perp_rad_s,

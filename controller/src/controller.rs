@@ -167,7 +167,7 @@ impl Controller {
             stage_velocity_b2_m_s: offset.stage_velocity_b2_m_s,
             take_up_slack_m: if mode == Mode::Safe
                 && self.take_up.enabled()
-                && self.supervisor.faults().tether_only()
+                && (self.supervisor.faults().tether_only() || self.supervisor.burn_ended())
             {
                 slack_seen_m
             } else {
@@ -225,8 +225,8 @@ impl Controller {
     /// [m] the slack the pose sensor confirms (0 when it does not): the deployed length
     /// minus the span from the tug's exit to the debris anchor, beyond
     /// [`SLACK_CONFIRM_SIGMAS`](crate::params::SLACK_CONFIRM_SIGMAS) σ of the pose position
-    /// noise. A load cell that reads low on a
-    /// taut tether must not make Safe reel in against it.
+    /// noise (after the burn, no more than the length above the take-up floor). A load cell that reads
+    /// low on a taut tether must not make Safe reel in against it.
     #[inline(never)] // once per tick (firmware flash)
     fn slack_seen_by_pose(&self, sensed: &Sensed) -> f32 {
         match (&sensed.pose, &sensed.winch) {
@@ -234,7 +234,12 @@ impl Controller {
                 let a1 = self.take_up.tug_exit_a1_b1_m();
                 let span_m = (a1 - f.r_b1_m - f.q_b1b2 * sensed.p2_b2_m).norm();
                 let margin_m = self.take_up.margin_m();
-                let slack_m = w.length_m - margin_m - span_m;
+                let mut slack_m = w.length_m - margin_m - span_m;
+                if self.supervisor.burn_ended() {
+                    // no further in than the floor: the slack inside it stays (the bodies'
+                    // coast may turn inside it; a shorter line would snatch them together)
+                    slack_m = slack_m.min(w.length_m - self.take_up.floor_m());
+                }
                 if slack_m.is_finite() {
                     slack_m.max(0.0)
                 } else {

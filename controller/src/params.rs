@@ -38,6 +38,8 @@ pub struct TakeUpParams {
     /// [m] margin the span must be short of the deployed length by,
     /// [`SLACK_CONFIRM_SIGMAS`] σ of the pose position noise
     margin_m: f32,
+    /// [m] deployed length the take-up stops at after the burn
+    floor_m: f32,
 }
 
 impl TakeUpParams {
@@ -48,6 +50,7 @@ impl TakeUpParams {
             enabled: config.safe_take_up_slack,
             tug_exit_a1_b1_m: Vector3::from(config.tug_exit_a1_b1_m),
             margin_m: SLACK_CONFIRM_SIGMAS * config.pose_position_sigma_m,
+            floor_m: config.burn_end_take_up_floor_m,
         }
     }
 
@@ -64,6 +67,12 @@ impl TakeUpParams {
     /// [m] how much shorter than the deployed length the span must be seen.
     pub fn margin_m(&self) -> f32 {
         self.margin_m
+    }
+
+    /// [m] deployed length the take-up stops at after the burn
+    /// (`Config::burn_end_take_up_floor_m`).
+    pub fn floor_m(&self) -> f32 {
+        self.floor_m
     }
 }
 

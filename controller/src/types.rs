@@ -218,6 +218,12 @@ pub enum Telecommand {
         /// [s] the new budget
         budget_s: f32,
     },
+    /// The tow's burn has ended for good (the tug's guidance knows when it stops the
+    /// thrust): Safe, latched, the drum parked but for taking up the slack the pose sensor
+    /// confirms, never shorter than `Config::burn_end_take_up_floor_m`; no tension loop
+    /// that would reel the bodies together with nothing to hold them apart
+    /// (docs/controller.md, "After the burn"). Refused when already sent.
+    EndOfBurn,
 }
 
 impl Telecommand {
@@ -229,6 +235,7 @@ impl Telecommand {
             Telecommand::HoldStandby => "hold-standby",
             Telecommand::ArmDetumble => "arm-detumble",
             Telecommand::SetPrecheckBudget { .. } => "set-precheck-budget",
+            Telecommand::EndOfBurn => "end-of-burn",
         }
     }
 }
@@ -245,6 +252,7 @@ impl CommandAck {
             Some(CommandRefusal::NotHeld) => "not-held",
             Some(CommandRefusal::NotBeforeDetumble) => "not-before-detumble",
             Some(CommandRefusal::OutOfRange) => "out-of-range",
+            Some(CommandRefusal::AlreadyEnded) => "already-ended",
         }
     }
 }
@@ -269,6 +277,8 @@ pub enum CommandRefusal {
     NotBeforeDetumble,
     /// `SetPrecheckBudget` with a budget outside the range (or not finite)
     OutOfRange,
+    /// `EndOfBurn` when the burn has already ended
+    AlreadyEnded,
 }
 
 /// A telecommand's acknowledgement, in the telemetry of the tick that carried it.

@@ -4,7 +4,7 @@
 pub const HEADER_BYTES: usize = 2;
 
 /// [B] the largest frame either end sends or accepts (header included); today's largest
-/// payloads are a `Config` (378 B) and a `Tick` reply (258 B), `link/tests/codec.rs`
+/// payloads are a `Config` (382 B) and a `Tick` reply (258 B), `link/tests/codec.rs`
 /// checks they fit.
 pub const MAX_FRAME_BYTES: usize = 1024;
 

@@ -512,6 +512,69 @@ fn thrust_cuts_of_20_to_300_s_stay_inside_the_working_limit_and_never_bring_the_
     }
 }
 
+/// The end of the burn (issue 21; docs/controller.md, "After the burn"): the tug's guidance
+/// sends `end-of-burn` as it stops the thrust (`scenarios/burn_end*.toml`: at 300 s, an abrupt
+/// cut and a 30 s ramp-down; and late, at the ramp's end). Safe latches, the drum is parked
+/// but for the slack the pose confirms, taken up no shorter than the 30 m floor. Over more
+/// than an orbit of coasting (6000 s; the orbit is 6052 s) the bodies never come within
+/// 10 m and the tension stays inside the working limit. Without the command the ramp
+/// brings them to 9.1 m in 900 s: the tension loop reels in with no thrust to hold against.
+#[test]
+fn after_an_end_of_burn_command_the_bodies_coast_apart_for_an_orbit_and_the_line_keeps_its_floor() {
+    let late = [
+        command(330.0, "end-of-burn", ""),
+        command(331.0, "end-of-burn", ""),
+    ]
+    .concat();
+    let ramp = std::fs::read_to_string(tst_testkit::scenario_path("burn_end_ramp.toml")).unwrap();
+    let without = ramp.replace("kind = \"end-of-burn\"", "kind = \"arm-detumble\"");
+    assert_ne!(ramp, without, "burn_end_ramp.toml sends end-of-burn");
+    for (name, base, text, sent_s) in [
+        ("abrupt cut", "burn_end.toml", None, 300.0),
+        ("ramp-down", "burn_end_ramp.toml", None, 300.0),
+        ("ramp-down, command at its end", "burn_end_ramp.toml", Some(&without), 330.0),
+    ] {
+        let s = match text {
+            None => scenario_with(base, 6000.0, ""),
+            Some(t) => Scenario::from_toml_str(&format!(
+                "{}\n{late}\n",
+                t.replace("duration_s = 900.0", "duration_s = 6000.0")
+            ))
+            .unwrap(),
+        };
+        // the thrust starts to fall at 300 s: the tether may go slack before a late command
+        let r = run_fault(&s, 300.0);
+        common(name, &r);
+        let sep = min_separation(&r, 300.0);
+        let after = || r.rows.iter().filter(|x| x.t >= sent_s + 0.15);
+        let shortest_m = after().map(|x| x.len).fold(f64::INFINITY, f64::min);
+        println!(
+            "{name}: closest {sep:.2} m, peak {:.1} N, shortest line {shortest_m:.2} m",
+            r.peak_tension_n
+        );
+        assert!(sep > 10.0, "{name}: the bodies came within {sep:.2} m");
+        assert!(r.peak_tension_n <= 500.0, "{name}: {} N", r.peak_tension_n);
+        assert!(after().all(|x| x.mode == "safe"), "{name}: left Safe");
+        assert!(shortest_m >= 30.0 - 0.01, "{name}: line taken in to {shortest_m} m");
+        let acks: Vec<_> = r
+            .rows
+            .iter()
+            .filter(|x| !x.command.is_empty())
+            .map(|x| (x.t.round() as i64, x.command, x.command_result))
+            .collect();
+        let expected = if text.is_none() {
+            vec![(300, "end-of-burn", "accepted")]
+        } else {
+            vec![
+                (300, "arm-detumble", "not-held"),
+                (330, "end-of-burn", "accepted"),
+                (331, "end-of-burn", "already-ended"),
+            ]
+        };
+        assert_eq!(acks, expected, "{name}");
+    }
+}
+
 #[test]
 fn a_snatch_load_of_five_times_the_thrust_is_held_below_the_working_limit() {
     let s = scenario_with(

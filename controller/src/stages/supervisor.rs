@@ -347,6 +347,8 @@ pub struct Supervisor {
     /// [-] the operator holds the supervisor in Standby (`HoldStandby`, until
     /// `ArmDetumble`)
     held: bool,
+    /// [-] the operator's `EndOfBurn`: the tow is over (until the latch is cleared)
+    burn_ended: bool,
 }
 
 impl Supervisor {
@@ -375,6 +377,7 @@ impl Supervisor {
             tether_refused: false,
             recheck_s: 0.0,
             held: false,
+            burn_ended: false,
         }
     }
 
@@ -640,6 +643,8 @@ impl Supervisor {
                 // a new count
                 self.latched = false;
                 self.safe_entries = [None; SAFE_LATCH_MEMORY];
+                // an operator who clears the latch after the burn resumes the tow
+                self.burn_ended = false;
                 None
             }
             Telecommand::AbortToSafe if self.latched => Some(CommandRefusal::AlreadyLatched),
@@ -660,6 +665,14 @@ impl Supervisor {
                 self.held = false;
                 None
             }
+            Telecommand::EndOfBurn if self.burn_ended => Some(CommandRefusal::AlreadyEnded),
+            Telecommand::EndOfBurn => {
+                // Safe this tick, latched as by `AbortToSafe`; the controller's take-up
+                // keeps to the floor while `burn_ended`
+                self.burn_ended = true;
+                self.latched = true;
+                None
+            }
             Telecommand::SetPrecheckBudget { budget_s } => {
                 let (lo, hi) = PRECHECK_BUDGET_RANGE_S;
                 if !matches!(self.mode, Mode::Standby | Mode::Check) {
@@ -676,6 +689,11 @@ impl Supervisor {
     /// [-] the operator holds the supervisor in Standby.
     pub fn held(&self) -> bool {
         self.held
+    }
+
+    /// [-] the operator has ended the burn (`EndOfBurn`; until the latch is cleared).
+    pub fn burn_ended(&self) -> bool {
+        self.burn_ended
     }
 
     /// A fault is active: Safe. Offset-stage faults alone are held in Safe for

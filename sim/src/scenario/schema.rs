@@ -108,6 +108,10 @@ pub struct ControllerSection {
     /// `Config::safe_take_up_slack`; false parks the drum in Safe, as before issue 20)
     #[serde(default)]
     pub safe_take_up_slack: Option<bool>,
+    /// [m] after an `end-of-burn` telecommand, the deployed length Safe's take-up stops at
+    /// (default 30 m; `Config::burn_end_take_up_floor_m`)
+    #[serde(default)]
+    pub burn_end_take_up_floor_m: Option<f64>,
 }
 
 /// The dynamics model.
@@ -596,6 +600,8 @@ pub enum CommandKind {
     ArmDetumble,
     /// set the pre-check's budget (`budget_s`)
     SetPrecheckBudget,
+    /// the burn has ended for good: Safe, latched, slack taken up to the floor
+    EndOfBurn,
 }
 
 impl CommandSpec {
@@ -607,6 +613,7 @@ impl CommandSpec {
             CommandKind::AbortToSafe => T::AbortToSafe,
             CommandKind::HoldStandby => T::HoldStandby,
             CommandKind::ArmDetumble => T::ArmDetumble,
+            CommandKind::EndOfBurn => T::EndOfBurn,
             CommandKind::SetPrecheckBudget => T::SetPrecheckBudget {
                 budget_s: self.budget_s.unwrap_or(f64::NAN) as f32,
             },

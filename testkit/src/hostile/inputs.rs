@@ -339,16 +339,17 @@ pub struct Corruption {
     pub command: Option<tst_controller::Telecommand>,
 }
 
-/// The telecommand `sel` picks (wrapping at 6): each kind, and `SetPrecheckBudget` both
+/// The telecommand `sel` picks (wrapping at 7): each kind, and `SetPrecheckBudget` both
 /// with the raw bits `bits` as its budget (NaN, infinities, subnormals, out of range) and
 /// with a budget inside the allowed range.
 pub fn telecommand(sel: u8, bits: u32) -> tst_controller::Telecommand {
     use tst_controller::Telecommand as T;
-    match sel % 6 {
+    match sel % 7 {
         0 => T::ClearSafeLatch,
         1 => T::AbortToSafe,
         2 => T::HoldStandby,
         3 => T::ArmDetumble,
+        6 => T::EndOfBurn,
         4 => T::SetPrecheckBudget {
             budget_s: f32::from_bits(bits),
         },
