@@ -23,7 +23,7 @@ use tst_controller::{Config, Controller as RsController, Inputs, Outputs, WriteR
 use tst_sim::devices::{Bench, Devices, TruthSample};
 use tst_sim::flight::{controller_config, ctl_devices, Policy, SimCtlDevices};
 use tst_sim::montecarlo::{run_campaign, Campaign, CampaignSummary, Progress, RunRecord};
-use tst_sim::precheck_plan::{verdict, Corner, CornerVerdict, Planner, PlantSet, Verdict};
+use tst_sim::precheck_plan::{verdict, Planner, PlantSet, VerdictJson};
 use tst_sim::scenario::{IntegratorKind, Scenario as RsScenario, ScenarioError as RsScenarioError};
 use tst_sim::sim::{RunOptions, RunOutput, Simulation};
 use tst_sim::telemetry::{self, Row};
@@ -507,75 +507,12 @@ fn precheck(
         let r = Planner::with_set(s, policy, budget_s, set)
             .map_err(sim_err)?
             .robust_verdict(s);
-        let corners: Vec<CornerLine> = r
-            .corners
-            .iter()
-            .map(|c| CornerLine {
-                corner: c.corner,
-                within_budget: c.verdict.within_budget(),
-                capturable: c.verdict.report.capturable,
-                time_to_stabilize_s: c.verdict.time_to_stabilize_s(),
-            })
-            .collect();
-        let j = VerdictJson {
-            scenario: s.name(),
-            verdict: &r.belief,
-            robust: Some(RobustJson {
-                set: r.set,
-                miss_bound_95: r.set.miss_bound_95().filter(|_| r.within_budget),
-                within_budget: r.within_budget,
-                dispersed: r.dispersed,
-                plants: r.corners.len(),
-                plants_within_budget: r.plants_within_budget(),
-                worst_plant: r.worst().corner.label(),
-                worst: r.worst(),
-                corners,
-            }),
-        };
-        serde_json::to_string(&j).map_err(sim_err)?
+        serde_json::to_string(&VerdictJson::robust(s.name(), &r)).map_err(sim_err)?
     } else {
         let v = verdict(s, policy, budget_s).map_err(sim_err)?;
-        let j = VerdictJson {
-            scenario: s.name(),
-            verdict: &v,
-            robust: None,
-        };
-        serde_json::to_string(&j).map_err(sim_err)?
+        serde_json::to_string(&VerdictJson::belief(s.name(), &v)).map_err(sim_err)?
     };
     Ok(py.import("json")?.call_method1("loads", (text,))?.unbind())
-}
-
-/// `tst-sim precheck --json`: the belief's verdict, and the robust one beside it (the
-/// same fields as the command line's, serialised the same way).
-#[derive(Serialize)]
-struct VerdictJson<'a> {
-    scenario: &'a str,
-    #[serde(flatten)]
-    verdict: &'a Verdict,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    robust: Option<RobustJson<'a>>,
-}
-
-#[derive(Serialize)]
-struct RobustJson<'a> {
-    set: PlantSet,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    miss_bound_95: Option<f64>,
-    within_budget: bool,
-    dispersed: bool,
-    plants: usize,
-    plants_within_budget: usize,
-    worst_plant: String,
-    worst: &'a CornerVerdict,
-    corners: Vec<CornerLine>,
-}
-
-#[derive(Serialize)]
-struct CornerLine {
-    corner: Corner,
-    within_budget: bool,
-    capturable: bool,
-    time_to_stabilize_s: Option<f64>,
 }
 
 fn field_of(e: &tst_controller::ConfigError) -> (String, String) {

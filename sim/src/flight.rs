@@ -299,7 +299,11 @@ pub fn controller_config(scenario: &Scenario, offset_enabled: bool) -> Config {
     if let Some(on) = f.controller.as_ref().and_then(|c| c.safe_take_up_slack) {
         c.safe_take_up_slack = on;
     }
-    if let Some(floor_m) = f.controller.as_ref().and_then(|c| c.burn_end_take_up_floor_m) {
+    if let Some(floor_m) = f
+        .controller
+        .as_ref()
+        .and_then(|c| c.burn_end_take_up_floor_m)
+    {
         c.burn_end_take_up_floor_m = floor_m as f32;
     }
     c.debris_mass_kg = b.debris_mass_kg as f32;

@@ -532,7 +532,12 @@ fn after_an_end_of_burn_command_the_bodies_coast_apart_for_an_orbit_and_the_line
     for (name, base, text, sent_s) in [
         ("abrupt cut", "burn_end.toml", None, 300.0),
         ("ramp-down", "burn_end_ramp.toml", None, 300.0),
-        ("ramp-down, command at its end", "burn_end_ramp.toml", Some(&without), 330.0),
+        (
+            "ramp-down, command at its end",
+            "burn_end_ramp.toml",
+            Some(&without),
+            330.0,
+        ),
     ] {
         let s = match text {
             None => scenario_with(base, 6000.0, ""),
@@ -555,7 +560,10 @@ fn after_an_end_of_burn_command_the_bodies_coast_apart_for_an_orbit_and_the_line
         assert!(sep > 10.0, "{name}: the bodies came within {sep:.2} m");
         assert!(r.peak_tension_n <= 500.0, "{name}: {} N", r.peak_tension_n);
         assert!(after().all(|x| x.mode == "safe"), "{name}: left Safe");
-        assert!(shortest_m >= 30.0 - 0.01, "{name}: line taken in to {shortest_m} m");
+        assert!(
+            shortest_m >= 30.0 - 0.01,
+            "{name}: line taken in to {shortest_m} m"
+        );
         let acks: Vec<_> = r
             .rows
             .iter()

@@ -20,6 +20,7 @@ mod envelope;
 mod error;
 mod files;
 mod grid;
+mod json;
 mod map;
 mod verdict;
 
@@ -30,6 +31,7 @@ pub use envelope::{
 pub use error::PlanError;
 pub use files::{cells_table, write_envelope};
 pub use grid::{parse_values, Grid, DEFAULT_DIRECTIONS, DEFAULT_RATES, MAX_VALUES};
+pub use json::{CornerLine, RobustJson, VerdictJson};
 pub use verdict::{
     budget_of, limit_text, plant_line, robust_text, robust_verdict, verdict, verdict_text, Corner,
     CornerVerdict, Planner, PlantSet, RobustVerdict, Verdict, SAMPLE_SEED,

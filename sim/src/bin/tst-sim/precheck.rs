@@ -10,8 +10,8 @@ use serde::Serialize;
 use tst_sim::flight::Policy;
 use tst_sim::precheck_plan::{
     cells_table, run_envelope, verdict, verdict_text, write_envelope, Cell, Confusion, Envelope,
-    EnvelopeResult, Grid, Planner, PlantSet, Prediction, Progress, RobustVerdict, Verdict,
-    DEFAULT_DIRECTIONS, DEFAULT_RATES,
+    EnvelopeResult, Grid, Planner, PlantSet, Prediction, Progress, VerdictJson, DEFAULT_DIRECTIONS,
+    DEFAULT_RATES,
 };
 use tst_sim::scenario::Scenario;
 
@@ -52,73 +52,6 @@ impl Progress for Bar {
     }
 }
 
-/// `--json` of the verdict: the belief's verdict (as with `--belief-only`), and the
-/// robust one beside it.
-#[derive(Serialize)]
-struct VerdictJson<'a> {
-    scenario: &'a str,
-    #[serde(flatten)]
-    verdict: &'a Verdict,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    robust: Option<RobustJson<'a>>,
-}
-
-/// The robust verdict in `--json`.
-#[derive(Serialize)]
-struct RobustJson<'a> {
-    /// which plants of the box: "corners", or {"sampled": {"plants": N}}
-    set: PlantSet,
-    /// [-] with a sampled set and a yes: the share of the box's plants that may miss, at
-    /// 95 % confidence
-    #[serde(skip_serializing_if = "Option::is_none")]
-    miss_bound_95: Option<f64>,
-    /// [-] every plant of the declared uncertainty stabilizes within the budget
-    within_budget: bool,
-    /// [-] the scenario declares `[dispersions]`
-    dispersed: bool,
-    /// [-] plants evaluated (the belief and the corners) and those within the budget
-    plants: usize,
-    plants_within_budget: usize,
-    /// the worst plant, its factors, and its full verdict
-    worst_plant: String,
-    worst: &'a tst_sim::precheck_plan::CornerVerdict,
-    /// every plant: its factors, verdict and predicted time
-    corners: Vec<CornerLine>,
-}
-
-#[derive(Serialize)]
-struct CornerLine {
-    corner: tst_sim::precheck_plan::Corner,
-    within_budget: bool,
-    capturable: bool,
-    time_to_stabilize_s: Option<f64>,
-}
-
-impl<'a> RobustJson<'a> {
-    fn of(r: &'a RobustVerdict) -> Self {
-        RobustJson {
-            set: r.set,
-            miss_bound_95: r.set.miss_bound_95().filter(|_| r.within_budget),
-            within_budget: r.within_budget,
-            dispersed: r.dispersed,
-            plants: r.corners.len(),
-            plants_within_budget: r.plants_within_budget(),
-            worst_plant: r.worst().corner.label(),
-            worst: r.worst(),
-            corners: r
-                .corners
-                .iter()
-                .map(|c| CornerLine {
-                    corner: c.corner,
-                    within_budget: c.verdict.within_budget(),
-                    capturable: c.verdict.report.capturable,
-                    time_to_stabilize_s: c.verdict.time_to_stabilize_s(),
-                })
-                .collect(),
-        }
-    }
-}
-
 /// `--json` of the envelope.
 #[derive(Serialize)]
 struct EnvelopeJson<'a> {
@@ -147,11 +80,7 @@ pub fn precheck(a: &PrecheckArgs) -> Outcome {
     if a.belief_only {
         let v = verdict(&scenario, policy, a.budget)?;
         if a.json {
-            let j = VerdictJson {
-                scenario: scenario.name(),
-                verdict: &v,
-                robust: None,
-            };
+            let j = VerdictJson::belief(scenario.name(), &v);
             outln!("{}", serde_json::to_string_pretty(&j)?);
         } else {
             out!("{}", verdict_text(scenario.name(), &v));
@@ -160,11 +89,7 @@ pub fn precheck(a: &PrecheckArgs) -> Outcome {
     }
     let r = Planner::with_set(&scenario, policy, a.budget, plant_set(a))?.robust_verdict(&scenario);
     if a.json {
-        let j = VerdictJson {
-            scenario: scenario.name(),
-            verdict: &r.belief,
-            robust: Some(RobustJson::of(&r)),
-        };
+        let j = VerdictJson::robust(scenario.name(), &r);
         outln!("{}", serde_json::to_string_pretty(&j)?);
     } else {
         out!(
