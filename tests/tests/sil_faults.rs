@@ -45,6 +45,15 @@ struct Report {
 }
 
 impl Report {
+    /// The telecommands' acknowledgements: (time rounded to the second, command, result).
+    fn acks(&self) -> Vec<(i64, &'static str, &'static str)> {
+        self.rows
+            .iter()
+            .filter(|x| !x.command.is_empty())
+            .map(|x| (x.t.round() as i64, x.command, x.command_result))
+            .collect()
+    }
+
     /// [s] when `flag` was first raised, at or after `after_s`.
     fn raised(&self, flag: &str, after_s: f64) -> Option<f64> {
         self.rows
@@ -564,12 +573,7 @@ fn after_an_end_of_burn_command_the_bodies_coast_apart_for_an_orbit_and_the_line
             shortest_m >= 30.0 - 0.01,
             "{name}: line taken in to {shortest_m} m"
         );
-        let acks: Vec<_> = r
-            .rows
-            .iter()
-            .filter(|x| !x.command.is_empty())
-            .map(|x| (x.t.round() as i64, x.command, x.command_result))
-            .collect();
+        let acks = r.acks();
         let expected = if text.is_none() {
             vec![(300, "end-of-burn", "accepted")]
         } else {
@@ -1038,12 +1042,7 @@ fn telecommands_are_refused_when_not_allowed_and_acted_on_when_they_are() {
     let s = scenario_with("detumble.toml", 600.0, &cmds);
     let r = run_fault(&s, 0.0);
     common("telecommands", &r);
-    let acks: Vec<_> = r
-        .rows
-        .iter()
-        .filter(|x| !x.command.is_empty())
-        .map(|x| (x.t.round() as i64, x.command, x.command_result))
-        .collect();
+    let acks = r.acks();
     assert_eq!(
         acks,
         vec![
