@@ -569,6 +569,11 @@ fn after_an_end_of_burn_command_the_bodies_coast_apart_for_an_orbit_and_the_line
         assert!(sep > 10.0, "{name}: the bodies came within {sep:.2} m");
         assert!(r.peak_tension_n <= 500.0, "{name}: {} N", r.peak_tension_n);
         assert!(after().all(|x| x.mode == "safe"), "{name}: left Safe");
+        // an unloaded line at its full span is no break once the burn is over
+        assert!(
+            after().all(|x| !x.faults.active().any(|f| f == "tether_break")),
+            "{name}: tether_break raised after end-of-burn"
+        );
         assert!(
             shortest_m >= 30.0 - 0.01,
             "{name}: line taken in to {shortest_m} m"

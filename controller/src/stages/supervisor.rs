@@ -476,11 +476,13 @@ impl Supervisor {
             (None, avg) => avg,
         };
         // no tension on a tether the pose sees slack is slack, however long it lasts: a
-        // break is no tension with the span not seen short of the deployed length
+        // break is no tension with the span not seen short of the deployed length. After
+        // the burn nothing pulls the bodies apart, so a line at its full span may carry
+        // nothing: no tension proves no break there
         let low = matches!(self.tension_avg_n, Some(x) if x < c.break_tension_n);
         t.break_s = timer(
             t.break_s,
-            tension_ok.is_some() && low && !h.slack_seen_by_pose,
+            tension_ok.is_some() && low && !h.slack_seen_by_pose && !self.burn_ended,
             dt,
         );
         (
