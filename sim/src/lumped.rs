@@ -83,18 +83,22 @@ pub struct LumpedModel<const D: usize, const E: usize> {
     taut: u64,
 }
 
-/// Geometry and forces of every segment at one state.
-struct Segments {
+/// Geometry and forces of every segment at one state. The arrays have `E` entries, the
+/// model's event count `2 N + 5`: at least the `N + 2` nodes, and a length the compiler
+/// knows from the model's type (`N + 2` itself is not a type-level constant in stable
+/// Rust). Sized for `MAX_BEADS` they cost more than the physics on a short chain: the
+/// right-hand side zeroed and moved ≈ 6 KB per call (docs/performance.md).
+struct Segments<const E: usize> {
     /// [m] node positions in `N` (0 = `P1`, `N + 1` = `P2`)
-    x: [Vector3<f64>; MAX_BEADS + 2],
+    x: [Vector3<f64>; E],
     /// [-] unit vectors `e_j` in `N`
-    e: [Vector3<f64>; MAX_BEADS + 1],
+    e: [Vector3<f64>; E],
     /// [m] spans `ρ_j`
-    rho: [f64; MAX_BEADS + 1],
+    rho: [f64; E],
     /// [N] unclipped Kelvin–Voigt forces `F_j`
-    kv: [f64; MAX_BEADS + 1],
+    kv: [f64; E],
     /// [N] transmitted tensions `T_j`
-    t: [f64; MAX_BEADS + 1],
+    t: [f64; E],
 }
 
 impl<const D: usize, const E: usize> LumpedModel<D, E> {
@@ -187,7 +191,7 @@ impl<const D: usize, const E: usize> LumpedModel<D, E> {
         y: &SVector<f64, D>,
         anchors: (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>),
         all_taut: bool,
-    ) -> Segments {
+    ) -> Segments<E> {
         let (big_p1, v_p1, big_p2, v_p2) = anchors;
         let tp = &self.model.params.tether;
         let n = Self::SEGMENTS as f64;
@@ -195,13 +199,13 @@ impl<const D: usize, const E: usize> LumpedModel<D, E> {
         let l_s_dot = y[idx::LEN_RATE] / n;
         let broken = self.model.discrete.tether_broken;
         let mut seg = Segments {
-            x: [Vector3::zeros(); MAX_BEADS + 2],
-            e: [Vector3::zeros(); MAX_BEADS + 1],
-            rho: [0.0; MAX_BEADS + 1],
-            kv: [0.0; MAX_BEADS + 1],
-            t: [0.0; MAX_BEADS + 1],
+            x: [Vector3::zeros(); E],
+            e: [Vector3::zeros(); E],
+            rho: [0.0; E],
+            kv: [0.0; E],
+            t: [0.0; E],
         };
-        let mut u = [Vector3::zeros(); MAX_BEADS + 2];
+        let mut u = [Vector3::zeros(); E];
         seg.x[0] = big_p1;
         u[0] = v_p1;
         let nodes = seg.x[1..=Self::BEADS]
