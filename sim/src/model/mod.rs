@@ -191,6 +191,10 @@ pub struct Model {
     pub last_event: Option<EventRecord>,
     /// number of events located so far
     pub event_count: u64,
+    /// [N·m] the tug ADCS torque in `B1` held over the current control interval (a digital
+    /// ADCS sampled at the tick: [`Model::sample_adcs`]); `None` evaluates the PD law at
+    /// every right-hand side instead (a model used outside a simulation, e.g. by tests)
+    pub adcs_held_b1: Option<Vector3<f64>>,
 }
 
 impl Model {
@@ -205,6 +209,7 @@ impl Model {
             commands: Commands::default(),
             last_event: None,
             event_count: 0,
+            adcs_held_b1: None,
         }
     }
 
@@ -295,6 +300,16 @@ impl Model {
     /// [N] thrust magnitude at time `t` (schedule times its fault scale).
     pub fn thrust_n(&self, t: f64) -> f64 {
         self.params.thrust.magnitude_at(t) * self.discrete.thrust_scale
+    }
+
+    /// Sample the tug ADCS at state `y` (the start of a control interval): its torque is
+    /// held until the next sample, as a digital ADCS at the control tick commands it. The
+    /// PD law's target frame turns at orbital rate and its bandwidth (`√(k_p/J)` ≈ 0.37
+    /// rad/s in the scenario of record) is far below the 10 Hz tick; evaluated at every
+    /// right-hand side instead (before issue 23) it cost a fifth of a campaign
+    /// (docs/performance.md).
+    pub fn sample_adcs(&mut self, y: &StateVec) {
+        self.adcs_held_b1 = Some(self.adcs_torque_b1(y));
     }
 
     /// Tug ADCS torque [N·m] in `B1` at state `y` (zero when the ADCS is off).
@@ -417,7 +432,11 @@ impl Model {
         let r_b2n = loads.r_nb2.transpose();
         let f1_b1 = r_b1n * f1_n;
         let f2_b2 = r_b2n * f2_n;
-        let mut tau1 = loads.p1_b1_m.cross(&f1_b1) + self.adcs_torque(s, q_nb1);
+        let adcs_b1 = match self.adcs_held_b1 {
+            Some(tau) => tau,
+            None => self.adcs_torque(s, q_nb1),
+        };
+        let mut tau1 = loads.p1_b1_m.cross(&f1_b1) + adcs_b1;
         let mut tau2 = loads.p2_b2_m.cross(&f2_b2);
         if p.gravity.gravity_gradient {
             tau1 += p

@@ -312,6 +312,8 @@ impl Simulation {
         let debris = debris_truth(&truth, self.truth.state());
         let d = self.decide(&debris)?;
         self.truth.model_mut().set_commands(d.commands);
+        let y = *self.truth.state();
+        self.truth.model_mut().sample_adcs(&y);
         let s = State::view(self.truth.state());
         let row = Row {
             t,
