@@ -864,3 +864,107 @@ fn the_plants_option_writes_one_row_per_cell_and_plant() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// The reproducers of a `--plants` envelope: one file for each run that broke a constraint
+/// or missed a predicted yes and for no other, each flown again by `tst-sim run` (through
+/// the TOML writer, the loader and `Simulation::new`, not the envelope's
+/// `Simulation::with_nominal`) to the same slack and the same stabilization time.
+#[test]
+fn every_failed_dispersed_run_is_written_as_a_scenario_that_flies_it_again() {
+    let dir = tmp_dir("reproducers");
+    let out = tst_sim()
+        .args(["precheck"])
+        .arg(scenario_path("tumbling.toml"))
+        .args(["--envelope", "--simulate", "--quiet", "--plants", "2"])
+        .args([
+            "--rates",
+            "4,40",
+            "--directions",
+            "0",
+            "--seed",
+            "3",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = ok(&out);
+    let mut rd = csv::Reader::from_path(dir.join("envelope.csv")).unwrap();
+    let header = rd.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 4, "2 cells × 2 plants");
+    let mut failed = 0;
+    for row in &rows {
+        let f = |name| field(row, &header, name);
+        let file = dir.join("reproducers").join(format!(
+            "rate{}_dir{}_plant{}.toml",
+            f("rate_deg_s").parse::<f64>().unwrap(),
+            f("direction_deg").parse::<f64>().unwrap(),
+            f("plant")
+        ));
+        let met = f("simulated_constraints_met") == "true";
+        let missed_yes =
+            f("predicted_within_budget") == "true" && f("simulated_within_budget") != "true";
+        if met && !missed_yes {
+            assert!(
+                !file.exists(),
+                "{} written for a run that made it",
+                file.display()
+            );
+            continue;
+        }
+        failed += 1;
+        let text = std::fs::read_to_string(&file).unwrap();
+        // the header's own command line, run as written
+        let cmd = text
+            .lines()
+            .find_map(|l| l.strip_prefix("# Fly it again: tst-sim run "))
+            .expect("the header says how to fly it again");
+        let args: Vec<&str> = cmd.split_whitespace().collect();
+        assert_eq!(args[0], file.to_str().unwrap());
+        let run_dir = tmp_dir(&format!("reproducer-{failed}"));
+        let run = tst_sim()
+            .arg("run")
+            .args(&args)
+            .args(["--quiet", "--no-plots", "--out"])
+            .arg(&run_dir)
+            .output()
+            .unwrap();
+        ok(&run);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
+                .unwrap();
+        let slack = summary["slack_s"].as_f64().unwrap();
+        assert!(
+            (slack - f("simulated_slack_s").parse::<f64>().unwrap()).abs() < 1e-9,
+            "{}: slack {slack} s, the envelope's row {}",
+            file.display(),
+            f("simulated_slack_s")
+        );
+        let (t_run, t_row) = (
+            summary["stabilization_time_s"].as_f64(),
+            opt_f64(f("simulated_time_s")),
+        );
+        assert!(
+            match (t_run, t_row) {
+                (Some(a), Some(b)) => (a - b).abs() < 1e-9,
+                (a, b) => a == b,
+            },
+            "{}: stabilized {t_run:?}, the envelope's row {t_row:?}",
+            file.display()
+        );
+        // the controller believed the scenario of record's plant, not the drawn one
+        assert_eq!(
+            summary["controller_belief"]["plant_known"],
+            false,
+            "{}",
+            file.display()
+        );
+    }
+    // 40 deg/s is past what the tether holds on every plant
+    assert!(failed >= 2, "{failed} failed runs");
+    assert!(
+        stdout.contains(&format!("{failed} dispersed-plant runs broke")),
+        "{stdout}"
+    );
+}

@@ -5,9 +5,9 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::flight::Policy;
+use crate::flight::{Plant, Policy};
 use crate::montecarlo::{disperse, run_seed};
-use crate::scenario::Scenario;
+use crate::scenario::{ControllerSection, Scenario, ScenarioFile};
 use crate::sim::{RunOptions, Simulation};
 
 use super::error::PlanError;
@@ -202,6 +202,51 @@ pub struct Cell {
     /// [-] dispersed plant only: its common sensor-noise factor
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plant_sensor_noise_scale: Option<f64>,
+    /// dispersed plant only, and only where the row counts against the pre-check or SPEC
+    /// §5 (a constraint broken, or a predicted yes the loop missed): the run again, as a
+    /// scenario file and seed ([`Reproducer`]); not a column
+    #[serde(skip)]
+    pub reproducer: Option<Box<Reproducer>>,
+}
+
+/// A dispersed-plant run of an envelope as `tst-sim run` flies it again: the drawn truth,
+/// with the controller's belief (the cell's scenario) written out in `[controller]`, and
+/// the run's seed (its sensor streams).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reproducer {
+    /// the drawn plant, the belief in `[controller]`, the cell's initial rate and duration
+    pub file: ScenarioFile,
+    /// [-] seed of the run's random streams (`tst-sim run --seed`)
+    pub seed: u64,
+    /// who flew it (`tst-sim run --policy`)
+    pub policy: Policy,
+}
+
+/// `truth` with every plant quantity the controller of `nominal` believes written into its
+/// `[controller]` section, so that a controller configured from the result is configured
+/// as one configured from `nominal` (the hardware limits are not beliefs, and a dispersed
+/// plant keeps them).
+fn with_belief_of(truth: &ScenarioFile, nominal: &ScenarioFile) -> ScenarioFile {
+    let b = Plant::believed(nominal);
+    let base = nominal.controller.clone().unwrap_or_default();
+    let mut f = truth.clone();
+    f.controller = Some(ControllerSection {
+        nominal_debris_inertia_kg_m2: Some(b.debris_inertia_kg_m2),
+        debris_mass_kg: Some(b.debris_mass_kg),
+        tug_mass_kg: Some(b.tug_mass_kg),
+        thrust_n: Some(b.thrust_n),
+        debris_anchor_b2_m: Some(b.debris_anchor_b2_m),
+        tether_ea_n: Some(b.tether_ea_n),
+        tether_length_m: Some(b.tether_length_m),
+        offset_travel_m: Some(b.offset_travel_m),
+        pose_attitude_noise_deg: Some(b.pose_attitude_noise_deg),
+        pose_position_noise_m: Some(b.pose_position_noise_m),
+        tension_noise_n: Some(b.tension_noise_n),
+        direction_noise_deg: Some(b.direction_noise_deg),
+        tug_attitude_noise_deg: Some(b.tug_attitude_noise_deg),
+        ..base
+    });
+    f
 }
 
 impl Cell {
@@ -467,6 +512,7 @@ fn one_row(
         plant_offset_travel_m: None,
         plant_tether_ea_n: None,
         plant_sensor_noise_scale: None,
+        reproducer: None,
     };
     if e.simulate {
         let fail = |source| PlanError::CellRun {
@@ -520,6 +566,16 @@ fn one_row(
         cell.simulated_peak_tension_n = Some(sm.peak_tension_n);
         cell.simulated_constraints_met = Some(met);
         cell.agree = Some((within && met) == cell.predicted_within_budget);
+        if let Some(t) = truth
+            .as_ref()
+            .filter(|_| !met || (p.within_budget && !within))
+        {
+            cell.reproducer = Some(Box::new(Reproducer {
+                file: with_belief_of(&t.file, &s.file),
+                seed,
+                policy: e.policy,
+            }));
+        }
     }
     Ok(cell)
 }

@@ -66,6 +66,14 @@ pub enum PlanError {
         /// why
         source: std::io::Error,
     },
+    /// A reproducer's scenario could not be written as TOML.
+    #[error("cannot write {} as TOML: {source}", path.display())]
+    ScenarioToml {
+        /// the file
+        path: PathBuf,
+        /// why
+        source: toml::ser::Error,
+    },
     /// A file could not be written.
     #[error("cannot write {}: {source}", path.display())]
     Write {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::envelope::{Confusion, EnvelopeMeta, EnvelopeResult};
+use super::envelope::{Cell, Confusion, EnvelopeMeta, EnvelopeResult};
 use super::error::PlanError;
 use super::map::write_map;
 
@@ -67,6 +67,76 @@ pub fn write_envelope(dir: &Path, r: &EnvelopeResult) -> Result<Vec<PathBuf>, Pl
     let png_path = dir.join("envelope.png");
     write_map(&png_path, r)?;
     Ok(vec![csv_path, json_path, png_path])
+}
+
+/// [-] file names of the reproducers: `rate<R>_dir<D>_plant<K>.toml`
+fn reproducer_name(c: &Cell) -> String {
+    format!(
+        "rate{}_dir{}_plant{}.toml",
+        c.rate_deg_s,
+        c.direction_deg,
+        c.plant.unwrap_or(0)
+    )
+}
+
+/// Write the scenario file of every row that carries a [`Reproducer`](super::envelope::Reproducer)
+/// (a dispersed-plant run that broke a SPEC §5 constraint, or missed a predicted yes) into
+/// `dir/reproducers/`, after removing the reproducers an earlier envelope left there; each
+/// file says in its header how `tst-sim run` flies it again. Returns the files written
+/// (none, and no directory, when no row has one).
+pub fn write_reproducers(dir: &Path, r: &EnvelopeResult) -> Result<Vec<PathBuf>, PlanError> {
+    let sub = dir.join("reproducers");
+    if let Ok(old) = std::fs::read_dir(&sub) {
+        for f in old.flatten() {
+            let name = f.file_name().to_string_lossy().into_owned();
+            if name.starts_with("rate") && name.ends_with(".toml") {
+                std::fs::remove_file(f.path()).map_err(|source| PlanError::Write {
+                    path: f.path(),
+                    source,
+                })?;
+            }
+        }
+    }
+    let mut written = Vec::new();
+    for c in &r.cells {
+        let Some(rep) = &c.reproducer else {
+            continue;
+        };
+        std::fs::create_dir_all(&sub).map_err(|source| PlanError::CreateDir {
+            path: sub.clone(),
+            source,
+        })?;
+        let path = sub.join(reproducer_name(c));
+        let body = toml::to_string(&rep.file).map_err(|source| PlanError::ScenarioToml {
+            path: path.clone(),
+            source,
+        })?;
+        let opt = |v: Option<f64>| v.map_or("never".to_string(), |x| format!("{x:.1} s"));
+        let header = format!(
+            "# Reproducer: envelope of {} (seed {}), cell {} deg/s at {} deg, plant {}.\n\
+             # The drawn plant is the truth below; [controller] holds what the controller believed.\n\
+             # Closed loop: stabilized {}, slack {}, constraints met {}; pre-check: within the budget {}.\n\
+             # Fly it again: tst-sim run {} --seed {} --policy {}\n\n",
+            r.meta.scenario,
+            r.meta.seed,
+            c.rate_deg_s,
+            c.direction_deg,
+            c.plant.unwrap_or(0),
+            opt(c.simulated_time_s),
+            opt(c.simulated_slack_s),
+            c.simulated_constraints_met.unwrap_or(false),
+            c.predicted_within_budget,
+            path.display(),
+            rep.seed,
+            rep.policy.as_str(),
+        );
+        std::fs::write(&path, header + &body).map_err(|source| PlanError::Write {
+            path: path.clone(),
+            source,
+        })?;
+        written.push(path);
+    }
+    Ok(written)
 }
 
 /// The envelope as a Markdown table: one row per disagreeing cell (all cells with

@@ -26,10 +26,10 @@ mod verdict;
 
 pub use envelope::{
     run_envelope, Cell, Confusion, Envelope, EnvelopeMeta, EnvelopeResult, Plane, Prediction,
-    Progress, HOLD_S,
+    Progress, Reproducer, HOLD_S,
 };
 pub use error::PlanError;
-pub use files::{cells_table, write_envelope};
+pub use files::{cells_table, write_envelope, write_reproducers};
 pub use grid::{parse_values, Grid, DEFAULT_DIRECTIONS, DEFAULT_RATES, MAX_VALUES};
 pub use json::{CornerLine, RobustJson, VerdictJson};
 pub use verdict::{

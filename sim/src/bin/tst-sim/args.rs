@@ -280,7 +280,10 @@ pub struct PrecheckArgs {
     /// cell's initial rate is kept exactly as the cell defines it: the rate magnitude and
     /// direction dispersions are not applied), the controller configured from the belief;
     /// one row per cell and plant, a cell's loop "yes" only when every plant makes it;
-    /// the cells are predicted with the robust verdict (unless --belief-only)
+    /// the cells are predicted with the robust verdict (unless --belief-only). Every run
+    /// that breaks a SPEC §5 constraint, or misses a predicted yes, is written to
+    /// OUT/reproducers/ as a scenario file (the drawn plant, the belief in [controller])
+    /// with the `tst-sim run` command that flies it again
     #[arg(long, value_name = "N", requires = "simulate")]
     pub plants: Option<usize>,
     /// with --envelope: predict the cells with the robust verdict (over plants of the

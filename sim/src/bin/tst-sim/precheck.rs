@@ -9,9 +9,9 @@ use indicatif::ProgressBar;
 use serde::Serialize;
 use tst_sim::flight::Policy;
 use tst_sim::precheck_plan::{
-    cells_table, run_envelope, verdict, verdict_text, write_envelope, Cell, Confusion, Envelope,
-    EnvelopeResult, Grid, Planner, PlantSet, Prediction, Progress, VerdictJson, DEFAULT_DIRECTIONS,
-    DEFAULT_RATES,
+    cells_table, run_envelope, verdict, verdict_text, write_envelope, write_reproducers, Cell,
+    Confusion, Envelope, EnvelopeResult, Grid, Planner, PlantSet, Prediction, Progress,
+    VerdictJson, DEFAULT_DIRECTIONS, DEFAULT_RATES,
 };
 use tst_sim::scenario::Scenario;
 
@@ -136,7 +136,10 @@ fn envelope(a: &PrecheckArgs, scenario: Scenario, policy: Policy) -> Outcome {
     let start = std::time::Instant::now();
     let r = run_envelope(&e, &progress)?;
     let wall_s = start.elapsed().as_secs_f64();
-    let files = write_envelope(&out, &r)?;
+    let mut files = write_envelope(&out, &r)?;
+    let reproducers = write_reproducers(&out, &r)?;
+    let n_reproducers = reproducers.len();
+    files.extend(reproducers);
     let confusion = r.confusion();
     if a.json {
         let j = EnvelopeJson {
@@ -195,6 +198,12 @@ fn envelope(a: &PrecheckArgs, scenario: Scenario, policy: Policy) -> Outcome {
             outln!("  where they disagree:");
             out!("{}", cells_table(&r, false));
         }
+    }
+    if n_reproducers > 0 {
+        outln!(
+            "  {n_reproducers} dispersed-plant runs broke a constraint or missed a predicted yes: their scenario files in {} (each one's header says how to fly it again)",
+            out.join("reproducers").display()
+        );
     }
     outln!("  wrote {}", out.display());
     Ok(())
