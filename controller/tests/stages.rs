@@ -387,6 +387,55 @@ fn the_reel_stops_reeling_in_while_the_bodies_close_faster_than_the_tension_expl
     }
 }
 
+/// The approach cap: in Detumble, bodies approaching faster than `APPROACH_ROOM_SHARE` of
+/// the winch's room (its 0.5 m/s less the anchor's `|ω × p2|`) get no tension above the
+/// tow, however much the modulation asks; slower bodies, a slower anchor, or Check (no
+/// modulation) leave the reference alone.
+#[test]
+fn the_reference_stays_at_the_tow_while_the_bodies_approach_faster_than_the_winch_has_room() {
+    let c = Config::scenario_of_record();
+    let p = params();
+    let tick_us = (c.tick_s * 1.0e6) as u64;
+    let t_n = p.reel().nominal_tension_n();
+    // the tether leaves the anchor at 37° from the lever, so the modulation asks for more
+    // tension for a spin about y: ΔT = −k_E ω·(p2 × e) = k_E · 1.2 · 0.6 · ω_y > 0
+    let e = Vector3::new(0.8, 0.0, 0.6);
+    let run = |mode: Mode, omega_y_rad_s: f32, approach_m_s: f32| {
+        let m = measured(Vector3::new(0.0, omega_y_rad_s, 0.0), Some(e));
+        let mut law = ReelLaw::new(p.reel());
+        let (mut t_us, mut sep_m) = (0u64, 50.0f32);
+        let mut last = (0.0, false);
+        for k in 0..200 {
+            t_us += tick_us;
+            sep_m -= approach_m_s * c.tick_s;
+            let pose = (k % 2 == 0).then_some((t_us, sep_m));
+            let cmd = law.update(&ReelInputs {
+                pose,
+                ..reel_inputs(mode, &m, Some(t_n))
+            });
+            last = (cmd.terms.tension_ref_n, law.approach_cap_active());
+        }
+        last
+    };
+    // |ω × p2| = 0.4 m/s: 0.1 m/s of room, capped above 0.075 m/s of approach
+    let fast = 0.4 / 1.2;
+    let (t_ref, on) = run(Mode::Detumble, fast, 0.2);
+    assert!(on, "approaching at 0.2 m/s with 0.1 m/s of room");
+    assert!(
+        t_ref <= t_n + 0.05,
+        "reference {t_ref} N above the tow {t_n} N"
+    );
+    // the same spin, the bodies holding their distance: the modulation raises it
+    let (t_ref, on) = run(Mode::Detumble, fast, 0.0);
+    assert!(!on && t_ref > t_n + 5.0, "reference {t_ref} N, tow {t_n} N");
+    // the same approach with a slow anchor (0.06 m/s, 0.44 m/s of room): not capped
+    let (t_ref, on) = run(Mode::Detumble, 0.05, 0.2);
+    assert!(!on && t_ref > t_n, "reference {t_ref} N, tow {t_n} N");
+    // Check has no modulation and no cap
+    let (_, on) = run(Mode::Check, fast, 0.2);
+    assert!(!on, "no cap in Check");
+}
+
 #[test]
 fn safe_takes_up_the_slack_the_pose_confirms_and_otherwise_parks() {
     let c = Config::scenario_of_record();

@@ -1,7 +1,8 @@
 //! Robustness to plants the controller was not tuned on (issue 13): each plant of
 //! `scenarios/plants/` differs from the two shipped scenarios (a heavier debris the
 //! controller believes nominal, a longer tether, a weak tow, a noisy late pose sensor, a
-//! spin about another axis with the inertia 15 % off, a slender debris). The same rules
+//! spin about another axis with the inertia 15 % off, a slender debris, a 20 deg/s spin on
+//! a weaker tow and a heavier debris than believed). The same rules
 //! derive every gain from each plant's nominal parameters; nothing is tuned per plant.
 //! Each must be stabilised within every constraint, and reel-only must never be faster.
 
@@ -63,4 +64,14 @@ fn a_spin_about_another_axis_with_a_wrong_inertia_is_stabilised() {
 #[test]
 fn a_slender_debris_is_stabilised() {
     check_plant("slender.toml", 6);
+}
+
+/// Found on the `--plants 8` envelopes (issue 19): 20 deg/s about the debris `y` axis, the
+/// thrust 10 % and the inertia 12 % off the belief. The modulation's tension above the tow
+/// set the bodies closing and the tether went slack for 3.1 s once the anchor swung in; the
+/// approach cap (`docs/controller.md` §3) keeps it taut. Past the budget (no yes is
+/// claimed here), but within every constraint and Stable by the end.
+#[test]
+fn a_fast_spin_on_a_weaker_tow_than_believed_keeps_the_tether_taut() {
+    check_plant("edge_slack_20deg.toml", 1);
 }

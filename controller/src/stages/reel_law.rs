@@ -50,6 +50,12 @@ pub const CLOSING_GUARD_MIN_M_S: f32 = 0.1;
 pub const CLOSING_GUARD_PER_SIGMA_PER_S: f32 = 2.0;
 /// [-] the guard lets go once the unexplained closing is below this share of its threshold.
 pub const CLOSING_GUARD_RELEASE: f32 = 0.5;
+/// [-] share of the winch's room (its rate limit less the anchor's speed `|ω × p2|`) the
+/// bodies' approach may take before the tension reference is held at the tow's: tension
+/// above the tow pulls them together faster still, and once the anchor swings in the reel
+/// cannot take up both (`docs/controller.md` §3, "Approach cap"; the share chosen on the
+/// `--plants 8` envelopes, `docs/precheck.md` §6).
+pub const APPROACH_ROOM_SHARE: f32 = 0.75;
 /// [-] position gain of the separation tracker (α of an α–β filter on the pose sensor's
 /// separation): with `β` below, ≈ 1.4 pose periods of response and ≈ 0.01 m/s of rate
 /// noise for 5 cm of position noise at 5 Hz (`docs/precheck.md` §4e)
@@ -288,6 +294,8 @@ pub struct ReelLaw {
     closing: bool,
     /// what the tow explains of the bodies' relative motion
     tow: TowMonitor,
+    /// [-] the approach cap holds the reference at the tow's this tick
+    approach_capped: bool,
 }
 
 /// The separation of the two bodies from the pose sensor, and its rate: an α–β tracker on
@@ -478,6 +486,7 @@ impl ReelLaw {
             feedforward_weight: 0.0,
             closing: false,
             tow: TowMonitor::default(),
+            approach_capped: false,
         }
     }
 
@@ -509,6 +518,7 @@ impl ReelLaw {
             _ => 0.0,
         };
         let feedforward_m_s = self.feedforward_m_s(i);
+        self.approach_capped = active && self.approaching_too_fast(i);
         let length_m = i.winch.map(|w| w.length_m);
         let (target, terms) = match i.mode {
             Mode::Standby => {
@@ -604,6 +614,40 @@ impl ReelLaw {
     /// [-] the closing guard holds the reel-in back this tick.
     pub fn closing_guard_active(&self) -> bool {
         self.closing
+    }
+
+    /// [-] the approach cap holds the tension reference at the tow's this tick (Detumble
+    /// or Stable, the bodies approaching faster than [`APPROACH_ROOM_SHARE`] of the
+    /// winch's room).
+    pub fn approach_cap_active(&self) -> bool {
+        self.approach_capped
+    }
+
+    /// [-] the bodies approach (the pose-tracked separation, `TowMonitor`) faster than
+    /// [`APPROACH_ROOM_SHARE`] of the winch's room: its rate limit less the anchor's speed
+    /// `|ω_rel × p2|` on this tick's estimate (none without a tether direction).
+    fn approaching_too_fast(&self, i: &ReelInputs<'_>) -> bool {
+        let approach_m_s = self.tow.tracker.approach_m_s();
+        if approach_m_s <= 0.0 {
+            return false;
+        }
+        // approach > share (v_w − |ω × p2|)  ⇔  |ω × p2| > v_w − approach / share: compared
+        // squared, without a square root (software on the M4F)
+        let limit_m_s = self.params.max_rate_m_s - approach_m_s / APPROACH_ROOM_SHARE;
+        if limit_m_s < 0.0 {
+            return true;
+        }
+        let m = i.measured;
+        let anchor_sq = match m.e_b2 {
+            Some(_) => m.omega_rel_b2_rad_s.cross(&i.p2_b2_m).norm_squared(),
+            None => 0.0,
+        };
+        let anchor_sq = if anchor_sq.is_finite() {
+            anchor_sq
+        } else {
+            0.0
+        };
+        anchor_sq > limit_m_s * limit_m_s
     }
 
     /// [m/s] closing speed of the bodies the tension does not explain (negative: they
@@ -731,6 +775,7 @@ impl ReelLaw {
         modulation_n: f32,
         relative_m_s: f32,
     ) -> (f32, f32) {
+        let capped = self.approach_capped;
         let (p, s) = (&self.params, &mut self.state);
         let dt = p.tick_s;
         // The mean tension is set by the thrust, not by the reel: track it slowly, so the
@@ -745,7 +790,15 @@ impl ReelLaw {
         let outer = p.outer_damping_n_s_m * relative_m_s
             + p.outer_stiffness_n_m * (length_m - s.length_ref_m);
         let outer = if outer.is_finite() { outer } else { 0.0 };
-        let t_target = (s.base_tension_n + dtm + outer).clamp_to(p.ref_min_n, p.ref_max_n);
+        let t_target = s.base_tension_n + dtm + outer;
+        // approaching too fast for the winch's room: nothing above the tow (what it asks
+        // below, modulation or outer loop, is kept: less tension slows the approach)
+        let t_target = if capped {
+            t_target.min(s.base_tension_n)
+        } else {
+            t_target
+        };
+        let t_target = t_target.clamp_to(p.ref_min_n, p.ref_max_n);
         let t_ref =
             slew(s.tension_ref_n, t_target, p.ref_rate_n_s * dt).clamp_to(p.ref_min_n, p.ref_max_n);
         s.tension_ref_n = t_ref;
