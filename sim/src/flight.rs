@@ -14,7 +14,7 @@ use crate::devices::{
     Devices, SimClock, SimDirectionSensor, SimOffsetActuator, SimPoseSensor, SimTensionSensor,
     SimTugAttitude, SimWinch,
 };
-use crate::scenario::{Scenario, ScenarioFile};
+use crate::scenario::{ControllerSection, Scenario, ScenarioFile};
 
 /// Who commands the winch and the offset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -153,6 +153,28 @@ impl Plant {
             tension_noise_n: c.tension_noise_n.unwrap_or(t.tension_noise_n),
             direction_noise_deg: c.direction_noise_deg.unwrap_or(t.direction_noise_deg),
             tug_attitude_noise_deg: c.tug_attitude_noise_deg.unwrap_or(t.tug_attitude_noise_deg),
+        }
+    }
+
+    /// `base` with every belief set to this plant's values (its other keys kept): the
+    /// inverse of [`Plant::believed`], which gives `self` back from any scenario carrying
+    /// the section.
+    pub fn as_controller_section(&self, base: ControllerSection) -> ControllerSection {
+        ControllerSection {
+            nominal_debris_inertia_kg_m2: Some(self.debris_inertia_kg_m2),
+            debris_mass_kg: Some(self.debris_mass_kg),
+            tug_mass_kg: Some(self.tug_mass_kg),
+            thrust_n: Some(self.thrust_n),
+            debris_anchor_b2_m: Some(self.debris_anchor_b2_m),
+            tether_ea_n: Some(self.tether_ea_n),
+            tether_length_m: Some(self.tether_length_m),
+            offset_travel_m: Some(self.offset_travel_m),
+            pose_attitude_noise_deg: Some(self.pose_attitude_noise_deg),
+            pose_position_noise_m: Some(self.pose_position_noise_m),
+            tension_noise_n: Some(self.tension_noise_n),
+            direction_noise_deg: Some(self.direction_noise_deg),
+            tug_attitude_noise_deg: Some(self.tug_attitude_noise_deg),
+            ..base
         }
     }
 

@@ -915,6 +915,14 @@ fn every_failed_dispersed_run_is_written_as_a_scenario_that_flies_it_again() {
         }
         failed += 1;
         let text = std::fs::read_to_string(&file).unwrap();
+        // every belief written out: the file's believed plant is the scenario's
+        let rep = Scenario::load(&file).unwrap();
+        assert_eq!(
+            tst_sim::flight::Plant::believed(&rep.file),
+            tst_sim::flight::Plant::believed(&load("tumbling.toml").file),
+            "{}",
+            file.display()
+        );
         // the header's own command line, run as written
         let cmd = text
             .lines()

@@ -681,6 +681,8 @@ impl ReelLaw {
     }
 
     /// [m/s] desired rate from the tension loop (before the stop envelope and limits).
+    /// The reference obeys the approach cap as the last [`ReelLaw::update`] set it (off on a
+    /// new law).
     ///
     /// `tension_n` None (unusable) holds zero and freezes the loop. `winch` is the fresh
     /// winch reading (length and rate; None: the length held and the last command taken

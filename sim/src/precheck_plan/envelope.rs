@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::flight::{Plant, Policy};
 use crate::montecarlo::{disperse, run_seed};
-use crate::scenario::{ControllerSection, Scenario, ScenarioFile};
+use crate::scenario::{Scenario, ScenarioFile};
 use crate::sim::{RunOptions, Simulation};
 
 use super::error::PlanError;
@@ -227,25 +227,9 @@ pub struct Reproducer {
 /// as one configured from `nominal` (the hardware limits are not beliefs, and a dispersed
 /// plant keeps them).
 fn with_belief_of(truth: &ScenarioFile, nominal: &ScenarioFile) -> ScenarioFile {
-    let b = Plant::believed(nominal);
     let base = nominal.controller.clone().unwrap_or_default();
     let mut f = truth.clone();
-    f.controller = Some(ControllerSection {
-        nominal_debris_inertia_kg_m2: Some(b.debris_inertia_kg_m2),
-        debris_mass_kg: Some(b.debris_mass_kg),
-        tug_mass_kg: Some(b.tug_mass_kg),
-        thrust_n: Some(b.thrust_n),
-        debris_anchor_b2_m: Some(b.debris_anchor_b2_m),
-        tether_ea_n: Some(b.tether_ea_n),
-        tether_length_m: Some(b.tether_length_m),
-        offset_travel_m: Some(b.offset_travel_m),
-        pose_attitude_noise_deg: Some(b.pose_attitude_noise_deg),
-        pose_position_noise_m: Some(b.pose_position_noise_m),
-        tension_noise_n: Some(b.tension_noise_n),
-        direction_noise_deg: Some(b.direction_noise_deg),
-        tug_attitude_noise_deg: Some(b.tug_attitude_noise_deg),
-        ..base
-    });
+    f.controller = Some(Plant::believed(nominal).as_controller_section(base));
     f
 }
 
