@@ -75,7 +75,7 @@ fn f32_3(a: &[f64; 3]) -> [f32; 3] {
 
 /// The plant quantities the flight controller is configured with, or the truth's values
 /// of the same quantities, in the scenario's units. Each is a `[controller]` belief
-/// ([`ControllerSection`](crate::scenario::ControllerSection)); the hardware limits of the tug are not (they come from the
+/// ([`ControllerSection`]); the hardware limits of the tug are not (they come from the
 /// scenario, see [`controller_config`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Plant {
