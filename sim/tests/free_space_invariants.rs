@@ -87,10 +87,7 @@ fn rk4_at_the_default_step_conserves_energy_to_1e_6_and_momenta_to_1e_9_over_200
     let Integrator::Rk4(Rk4 { max_step_s }) = s.integrator() else {
         panic!("free_space.toml must use the default RK4 integrator");
     };
-    assert!(
-        (max_step_s - 0.025).abs() < 1e-12,
-        "default step is 0.025 s"
-    );
+    assert!((max_step_s - 0.05).abs() < 1e-12, "default step is 0.05 s");
     let d = run(&s, s.integrator(), 2000.0);
     println!(
         "RK4: energy {:.3e}, linear {:.3e}, angular {:.3e}, min tension {:.1} N",

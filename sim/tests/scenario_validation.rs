@@ -173,7 +173,7 @@ fn physically_impossible_values_name_the_field() {
             "must be positive",
         ),
         (
-            "substeps = 4 ",
+            "substeps = 2 ",
             "substeps = 0 ",
             "integrator.substeps",
             "≥ 1",
@@ -387,7 +387,7 @@ fn lumped(nodes: &str, rho: &str, substeps: &str) -> String {
         extra += &format!("linear_density_kg_m = {rho}\n");
     }
     mutate("working_limit_n = 500.0\n", &extra).replacen(
-        "substeps = 4 ",
+        "substeps = 2 ",
         &format!("substeps = {substeps} "),
         1,
     )
