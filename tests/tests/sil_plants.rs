@@ -2,7 +2,8 @@
 //! `scenarios/plants/` differs from the two shipped scenarios (a heavier debris the
 //! controller believes nominal, a longer tether, a weak tow, a noisy late pose sensor, a
 //! spin about another axis with the inertia 15 % off, a slender debris, a 20 deg/s spin on
-//! a weaker tow and a heavier debris than believed). The same rules
+//! a weaker tow and a heavier debris than believed, a 22 deg/s spin on a debris whose
+//! moments are 20 % off the belief). The same rules
 //! derive every gain from each plant's nominal parameters; nothing is tuned per plant.
 //! Each must be stabilised within every constraint, and reel-only must never be faster.
 
@@ -74,4 +75,32 @@ fn a_slender_debris_is_stabilised() {
 #[test]
 fn a_fast_spin_on_a_weaker_tow_than_believed_keeps_the_tether_taut() {
     check_plant("edge_slack_20deg.toml", 1);
+}
+
+/// Found on the `--plants 8` envelopes (issue 19): 22 deg/s about the debris `y` axis, the
+/// moments 19 % under and 11 % over the belief, noisier sensors. The identified inertia
+/// wandered 20–26 % off while the filter trusted it to 2 %: the estimate was lost twice in
+/// the detumble (back to Check) and the tether went slack. The estimator's NIS doubt
+/// (`docs/controller.md` §1) gives the process noise the prior's inertia uncertainty while
+/// the innovations contradict the model: the estimate is kept, and with it the tether taut.
+#[test]
+fn a_fast_spin_on_a_debris_unlike_the_belief_keeps_its_estimate_and_the_tether_taut() {
+    check_plant("edge_estimate_22deg.toml", 1);
+    let s = plant("edge_estimate_22deg.toml");
+    let out = run(&s, Policy::OffsetReel, 1);
+    let first_detumble = out
+        .rows
+        .iter()
+        .position(|r| r.mode == "detumble")
+        .expect("never reached Detumble");
+    let back: Vec<f64> = out.rows[first_detumble..]
+        .iter()
+        .filter(|r| r.mode == "check")
+        .map(|r| r.t)
+        .collect();
+    assert!(
+        back.is_empty(),
+        "the estimate was lost after the detumble began: back to Check at {:?} s",
+        &back[..back.len().min(3)]
+    );
 }

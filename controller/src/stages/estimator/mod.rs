@@ -66,6 +66,15 @@ pub const INIT_SPACING_S: (f32, f32) = (0.02, 2.0);
 /// gyroscopic process noise (0.08–0.17 °/s at 30 °/s, the estimate within 0.1 °/s of the
 /// truth), while a re-initialisation (σ ≈ 7 °/s) or a long dropout goes far beyond.
 pub const CONVERGED_EXIT_VARIANCE_FACTOR: f32 = 9.0;
+/// [-] weight of a new pose sample in the running mean of the normalised innovation squared
+/// (NIS; about the last five samples, one second at 5 Hz).
+pub const NIS_MEAN_WEIGHT: f32 = 0.2;
+/// [-] running NIS mean above which the filter doubts its identified inertia: twice the
+/// 3 of a consistent filter (3 degrees of freedom). While in doubt the process noise takes
+/// the prior's inertia uncertainty again, until the mean is back to 3.
+pub const NIS_DOUBT: f32 = 6.0;
+/// [-] the NIS mean of a consistent filter (the innovation's degrees of freedom).
+pub const NIS_CONSISTENT: f32 = 3.0;
 
 /// Why the estimator last lost its integrity and re-initialised.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -259,6 +268,11 @@ pub struct Estimator {
     /// [-] relative inertia uncertainty of the process noise (the prior's, then the
     /// identification's)
     inertia_uncertainty: f32,
+    /// [-] running mean of the pose innovations' NIS (a rejected one counts at the gate)
+    nis_mean: f32,
+    /// [-] the NIS mean went above [`NIS_DOUBT`] and is not back to [`NIS_CONSISTENT`]:
+    /// the process noise uses the prior's inertia uncertainty
+    inertia_doubted: bool,
 }
 
 impl Estimator {
@@ -291,6 +305,8 @@ impl Estimator {
             j_inv_b2: *params.inertia.j_inv_b2(),
             j_inv_j_inv_t_b2: *params.inertia.j_inv_j_inv_t_b2(),
             inertia_uncertainty: params.inertia_uncertainty,
+            nis_mean: NIS_CONSISTENT,
+            inertia_doubted: false,
         }
     }
 
@@ -391,6 +407,8 @@ impl Estimator {
         self.j_inv_b2 = *self.params.inertia.j_inv_b2();
         self.j_inv_j_inv_t_b2 = *self.params.inertia.j_inv_j_inv_t_b2();
         self.inertia_uncertainty = self.params.inertia_uncertainty;
+        self.nis_mean = NIS_CONSISTENT;
+        self.inertia_doubted = false;
         self.converged = false;
         self.within_thresholds = false;
         self.used_any = false;
@@ -624,7 +642,7 @@ impl Estimator {
             .propagate(&phi, &w0, &wdot0, &j_inv, tau0.norm(), dt);
 
         let model_torque = w0.cross(&jw).norm() + tau0.norm();
-        let eps = self.inertia_uncertainty * model_torque;
+        let eps = self.process_inertia_uncertainty() * model_torque;
         let extra = if tm.extra_sigma_n_m.is_finite() {
             tm.extra_sigma_n_m.clamp_to(0.0, MAX_EXTRA_TORQUE_SIGMA_N_M)
         } else {
@@ -702,6 +720,7 @@ impl Estimator {
             return self.try_initialise(q_nb2_meas, t_pose_us, lag);
         };
         let nis = (r.transpose() * s_inv * r).x;
+        self.track_nis(nis);
         // a negative NIS (rounding in an S near singular) or NaN is no evidence either way
         if !(nis >= 0.0 && nis <= self.params.gate_chi2) {
             return self.reject(q_nb2_meas, t_pose_us, lag);
@@ -751,6 +770,32 @@ impl Estimator {
             None => Vector3::zeros(),
         };
         exp_map(w * lag - self.omega_dot(&w, &tau) * (0.5 * lag * lag))
+    }
+
+    /// [-] the relative inertia uncertainty the process noise uses: the identification's,
+    /// or the prior's while the innovations contradict the identified inertia.
+    fn process_inertia_uncertainty(&self) -> f32 {
+        if self.inertia_doubted {
+            self.params.inertia_uncertainty
+        } else {
+            self.inertia_uncertainty
+        }
+    }
+
+    /// The running NIS mean and the doubt it decides (with hysteresis between
+    /// [`NIS_CONSISTENT`] and [`NIS_DOUBT`]); a NIS beyond the gate counts at the gate, a
+    /// negative or NaN one not at all.
+    fn track_nis(&mut self, nis: f32) {
+        if !(nis >= 0.0) {
+            return;
+        }
+        let x = nis.min(self.params.gate_chi2);
+        self.nis_mean += NIS_MEAN_WEIGHT * (x - self.nis_mean);
+        if self.nis_mean > NIS_DOUBT {
+            self.inertia_doubted = true;
+        } else if self.nis_mean <= NIS_CONSISTENT {
+            self.inertia_doubted = false;
+        }
     }
 
     /// Count a refused sample; after `est_reinit_after_rejections` in a row, restart from
@@ -811,6 +856,8 @@ impl Estimator {
         self.omega_b2_rad_s = omega;
         self.initialised = true;
         self.id.restart_sensitivity();
+        self.nis_mean = NIS_CONSISTENT;
+        self.inertia_doubted = false;
         self.pending = None;
         self.consecutive_rejections = 0;
         self.accepted_since_init = 0;
