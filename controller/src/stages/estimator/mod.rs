@@ -786,7 +786,7 @@ impl Estimator {
     /// [`NIS_CONSISTENT`] and [`NIS_DOUBT`]); a NIS beyond the gate counts at the gate, a
     /// negative or NaN one not at all.
     fn track_nis(&mut self, nis: f32) {
-        if !(nis >= 0.0) {
+        if nis.is_nan() || nis < 0.0 {
             return;
         }
         let x = nis.min(self.params.gate_chi2);
