@@ -67,14 +67,19 @@ pub const INIT_SPACING_S: (f32, f32) = (0.02, 2.0);
 /// truth), while a re-initialisation (σ ≈ 7 °/s) or a long dropout goes far beyond.
 pub const CONVERGED_EXIT_VARIANCE_FACTOR: f32 = 9.0;
 /// [-] weight of a new pose sample in the running mean of the normalised innovation squared
-/// (NIS; about the last five samples, one second at 5 Hz).
-pub const NIS_MEAN_WEIGHT: f32 = 0.2;
-/// [-] running NIS mean above which the filter doubts its identified inertia: twice the
-/// 3 of a consistent filter (3 degrees of freedom). While in doubt the process noise takes
-/// the prior's inertia uncertainty again, until the mean is back to 3.
-pub const NIS_DOUBT: f32 = 6.0;
-/// [-] the NIS mean of a consistent filter (the innovation's degrees of freedom).
+/// (NIS; about the last ten samples, two seconds at 5 Hz: at 0.2 one χ² outlier of a
+/// consistent filter raised the doubt every few minutes, docs/controller.md §1).
+pub const NIS_MEAN_WEIGHT: f32 = 0.1;
+/// [-] the NIS mean of a consistent filter (the innovation's 3 degrees of freedom); the
+/// running mean starts, and restarts with the filter, there.
 pub const NIS_CONSISTENT: f32 = 3.0;
+/// [-] running NIS mean above which the filter doubts its identified inertia (twice
+/// [`NIS_CONSISTENT`]): the process noise takes the prior's inertia uncertainty again.
+pub const NIS_DOUBT: f32 = 6.0;
+/// [-] running NIS mean below which the doubt ends: above [`NIS_CONSISTENT`] by about two
+/// standard deviations of the mean of a consistent filter (√(6·0.1/1.9) ≈ 0.56), so that
+/// it ends within seconds of honest samples, not by a chance dip below 3.
+pub const NIS_CLEAR: f32 = 4.0;
 
 /// Why the estimator last lost its integrity and re-initialised.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -270,7 +275,7 @@ pub struct Estimator {
     inertia_uncertainty: f32,
     /// [-] running mean of the pose innovations' NIS (a rejected one counts at the gate)
     nis_mean: f32,
-    /// [-] the NIS mean went above [`NIS_DOUBT`] and is not back to [`NIS_CONSISTENT`]:
+    /// [-] the NIS mean went above [`NIS_DOUBT`] and is not back below [`NIS_CLEAR`]:
     /// the process noise uses the prior's inertia uncertainty
     inertia_doubted: bool,
 }
@@ -313,6 +318,13 @@ impl Estimator {
     /// The inertia identification (read-only, for telemetry and tests).
     pub fn inertia_id(&self) -> &InertiaId {
         &self.id
+    }
+
+    /// [-] the pose innovations contradict the model (their running NIS mean went above
+    /// [`NIS_DOUBT`] and is not back below [`NIS_CLEAR`]): the process noise uses the
+    /// prior's inertia uncertainty, not the identification's.
+    pub fn inertia_doubted(&self) -> bool {
+        self.inertia_doubted
     }
 
     /// Take the identified moments into the process model and its noise (kept as they
@@ -783,7 +795,7 @@ impl Estimator {
     }
 
     /// The running NIS mean and the doubt it decides (with hysteresis between
-    /// [`NIS_CONSISTENT`] and [`NIS_DOUBT`]); a NIS beyond the gate counts at the gate, a
+    /// [`NIS_CLEAR`] and [`NIS_DOUBT`]); a NIS beyond the gate counts at the gate, a
     /// negative or NaN one not at all.
     fn track_nis(&mut self, nis: f32) {
         if nis.is_nan() || nis < 0.0 {
@@ -793,7 +805,7 @@ impl Estimator {
         self.nis_mean += NIS_MEAN_WEIGHT * (x - self.nis_mean);
         if self.nis_mean > NIS_DOUBT {
             self.inertia_doubted = true;
-        } else if self.nis_mean <= NIS_CONSISTENT {
+        } else if self.nis_mean < NIS_CLEAR {
             self.inertia_doubted = false;
         }
     }
