@@ -116,13 +116,7 @@ fn lagged(latency_s: f64, told_s: f32, seed: u64) -> LagRun {
     for k in 1..=3000u64 {
         pl.advance(0.1, 0.01);
         history.push_back(pl.s.q2);
-        let tm = TorqueModel {
-            tension_n: 13.333,
-            e_n: Some(Vector3::new(0.0, -1.0, 0.0)),
-            p2_b2_m: Vector3::new(1.2, 0.0, 0.0),
-            extra_sigma_n_m: 0.0,
-        };
-        est.propagate(0.1, &tm);
+        est.propagate(0.1, &record_torque());
         if history.len() > lag_ticks + 1 {
             history.pop_front();
         }
@@ -209,62 +203,79 @@ fn the_pose_latency_is_modelled_for_0_1_to_0_5_s_at_the_tumbling_rate() {
     }
 }
 
-/// The estimator's NIS doubt (docs/controller.md §1): poses that keep contradicting the model
-/// — here every sample pushed 1.4σ off the truth about each axis, alternately either way:
-/// NIS ≈ 8 on average, most accepted, a few beyond the 16.27 gate, none of it what a
-/// consistent filter sees (mean 3) — raise it within a few seconds and keep it while they
-/// last; honest samples afterwards clear it once the running mean is back to 3.
-#[test]
-fn poses_that_contradict_the_model_raise_the_inertia_doubt_and_honest_ones_clear_it() {
-    let p = Params::new(&Config::scenario_of_record()).unwrap();
-    let mut est = Estimator::new(p.estimator());
-    let mut pl = Plant::new(PlantParams::record(), [1.0, 12.0, -6.0]);
-    pl.fixed_tension = Some(13.333);
-    let mut rng = Rng::new(11);
-    let tm = TorqueModel {
+/// The torque model of the record case at its mean tension, as the estimator tests feed it.
+fn record_torque() -> TorqueModel {
+    TorqueModel {
         tension_n: 13.333,
         e_n: Some(Vector3::new(0.0, -1.0, 0.0)),
         p2_b2_m: Vector3::new(1.2, 0.0, 0.0),
         extra_sigma_n_m: 0.0,
-    };
-    let (mut raised_at, mut cleared_at, mut doubted_before) = (None, None, false);
-    for k in 1..=1200u64 {
+    }
+}
+
+/// The estimator against the f64 truth pendulum at the tumbling rate for `ticks` ticks of
+/// 0.1 s, a 1° pose sample every second tick pushed `push(k)` σ off the truth about each
+/// axis (0: honest); `each(k, estimator)` after every tick. Returns the estimator.
+fn fly_pushed(
+    seed: u64,
+    ticks: u64,
+    push: impl Fn(u64) -> f64,
+    mut each: impl FnMut(u64, &Estimator),
+) -> Estimator {
+    let p = Params::new(&Config::scenario_of_record()).unwrap();
+    let mut est = Estimator::new(p.estimator());
+    let mut pl = Plant::new(PlantParams::record(), [1.0, 12.0, -6.0]);
+    pl.fixed_tension = Some(13.333);
+    let mut rng = Rng::new(seed);
+    let tm = record_torque();
+    for k in 1..=ticks {
         pl.advance(0.1, 0.01);
         est.propagate(0.1, &tm);
-        let t = k as f64 * 0.1;
-        if k % 2 == 0 {
-            let push = if (60.0..80.0).contains(&t) {
-                if k % 4 == 0 {
-                    1.4
-                } else {
-                    -1.4
-                }
-            } else {
-                0.0
-            };
-            let noise = |r: &mut Rng| (r.normal() + push) * DEG;
+        if k.is_multiple_of(2) {
+            let x = push(k);
+            let noise = |r: &mut Rng| (r.normal() + x) * DEG;
             let q = qmul(
                 pl.s.q2,
                 qexp([noise(&mut rng), noise(&mut rng), noise(&mut rng)]),
             );
             est.update_pose(uq(qnorm(q)), k * 100_000, 0.0);
         }
+        each(k, &est);
+    }
+    est
+}
+
+/// The estimator's NIS doubt (docs/controller.md §1): poses that keep contradicting the model
+/// — here every sample pushed 1.4σ off the truth about each axis, alternately either way:
+/// NIS ≈ 8 on average, most accepted, a few beyond the 16.27 gate, none of it what a
+/// consistent filter sees (mean 3) — raise it within a few seconds and keep it while they
+/// last; honest samples afterwards clear it once the running mean is below 4.
+#[test]
+fn poses_that_contradict_the_model_raise_the_inertia_doubt_and_honest_ones_clear_it() {
+    let contradicting = |t: f64| (60.0..80.0).contains(&t);
+    let push = |k: u64| match (contradicting(k as f64 * 0.1), k.is_multiple_of(4)) {
+        (true, true) => 1.4,
+        (true, false) => -1.4,
+        (false, _) => 0.0,
+    };
+    let (mut raised_at, mut cleared_at, mut doubted_before) = (None, None, false);
+    let est = fly_pushed(11, 1200, push, |k, est| {
+        let (t, doubted) = (k as f64 * 0.1, est.inertia_doubted());
         if t < 60.0 {
-            doubted_before |= est.inertia_doubted();
-        }
-        if t >= 60.0 && raised_at.is_none() && est.inertia_doubted() {
+            doubted_before |= doubted;
+        } else if raised_at.is_none() && doubted {
             raised_at = Some(t);
         }
-        if t >= 80.0 && raised_at.is_some() && cleared_at.is_none() && !est.inertia_doubted() {
-            cleared_at = Some(t);
-        }
-        if (60.0..80.0).contains(&t) && raised_at.is_some() {
+        if contradicting(t) && raised_at.is_some() {
             assert!(
-                est.inertia_doubted(),
+                doubted,
                 "cleared at {t:.1} s while the poses still contradict"
             );
         }
-    }
+        if t >= 80.0 && raised_at.is_some() && cleared_at.is_none() && !doubted {
+            cleared_at = Some(t);
+        }
+    });
     eprintln!(
         "doubt raised at {raised_at:?} s, cleared at {cleared_at:?} s; rejected {}",
         est.rejected_count()
@@ -286,37 +297,21 @@ fn poses_that_contradict_the_model_raise_the_inertia_doubt_and_honest_ones_clear
 /// 77 times here, 1.6 % of the time.)
 #[test]
 fn honest_samples_of_a_well_modelled_debris_never_raise_the_inertia_doubt() {
-    let p = Params::new(&Config::scenario_of_record()).unwrap();
-    let tm = TorqueModel {
-        tension_n: 13.333,
-        e_n: Some(Vector3::new(0.0, -1.0, 0.0)),
-        p2_b2_m: Vector3::new(1.2, 0.0, 0.0),
-        extra_sigma_n_m: 0.0,
-    };
     let mut episodes = Vec::new();
     for seed in 0..40u64 {
-        let mut est = Estimator::new(p.estimator());
-        let mut pl = Plant::new(PlantParams::record(), [1.0, 12.0, -6.0]);
-        pl.fixed_tension = Some(13.333);
-        let mut rng = Rng::new(100 + seed);
         let mut before = false;
-        for k in 1..=3000u64 {
-            pl.advance(0.1, 0.01);
-            est.propagate(0.1, &tm);
-            if k % 2 == 0 {
-                let noise = |r: &mut Rng| r.normal() * DEG;
-                let q = qmul(
-                    pl.s.q2,
-                    qexp([noise(&mut rng), noise(&mut rng), noise(&mut rng)]),
-                );
-                est.update_pose(uq(qnorm(q)), k * 100_000, 0.0);
-            }
-            let now = est.inertia_doubted();
-            if now && !before {
-                episodes.push((seed, k as f64 * 0.1));
-            }
-            before = now;
-        }
+        fly_pushed(
+            100 + seed,
+            3000,
+            |_| 0.0,
+            |k, est| {
+                let now = est.inertia_doubted();
+                if now && !before {
+                    episodes.push((seed, k as f64 * 0.1));
+                }
+                before = now;
+            },
+        );
     }
     assert!(episodes.is_empty(), "raised (seed, t s): {episodes:?}");
 }

@@ -9,6 +9,7 @@
 
 use tst_sim::flight::Policy;
 use tst_sim::scenario::Scenario;
+use tst_sim::sim::RunOutput;
 use tst_testkit::scenario_path;
 use tst_testkit::sil::{constraint_violations, run};
 
@@ -17,7 +18,8 @@ fn plant(name: &str) -> Scenario {
     Scenario::load(&p).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-fn check_plant(name: &str, seed: u64) {
+/// Checks the plant under offset-reel and reel-only; returns the offset-reel run.
+fn check_plant(name: &str, seed: u64) -> RunOutput {
     let s = plant(name);
     let or = run(&s, Policy::OffsetReel, seed);
     let ro = run(&s, Policy::ReelOnly, seed);
@@ -35,6 +37,7 @@ fn check_plant(name: &str, seed: u64) {
     if let Some(t_ro) = b.stabilization_time_s {
         assert!(t_ro >= t, "{name}: reel-only faster ({t_ro} s < {t} s)");
     }
+    or
 }
 
 #[test]
@@ -85,9 +88,7 @@ fn a_fast_spin_on_a_weaker_tow_than_believed_keeps_the_tether_taut() {
 /// the innovations contradict the model: the estimate is kept, and with it the tether taut.
 #[test]
 fn a_fast_spin_on_a_debris_unlike_the_belief_keeps_its_estimate_and_the_tether_taut() {
-    check_plant("edge_estimate_22deg.toml", 1);
-    let s = plant("edge_estimate_22deg.toml");
-    let out = run(&s, Policy::OffsetReel, 1);
+    let out = check_plant("edge_estimate_22deg.toml", 1);
     let first_detumble = out
         .rows
         .iter()
